@@ -64,6 +64,11 @@ def _coerce(tp: Any, value: Any, where: str) -> Any:
         return dict(value)
     if tp is float and isinstance(value, (int, float)) and not isinstance(value, bool):
         return float(value)
+    if tp is float and isinstance(value, str):  # YAML 1.1 reads "3e-3" (no dot) as a string
+        try:
+            return float(value)
+        except ValueError:
+            raise ValueError(f"{where}: expected a number, got {value!r}") from None
     if tp is int and isinstance(value, bool):
         raise ValueError(f"{where}: expected an int, got {value!r}")
     if tp in (int, str, bool) and not isinstance(value, tp):

@@ -2,12 +2,22 @@
 
 from __future__ import annotations
 
+import importlib
 from importlib import resources
 from pathlib import Path
 
 
 def _root(package: str) -> Path:
-    return Path(str(resources.files(package)))
+    try:
+        return Path(str(resources.files(package)))
+    except NotADirectoryError:
+        # Data-only folders are namespace packages; under a setuptools editable install their
+        # __path__ also holds the finder's placeholder entry, which importlib.resources rejects.
+        module = importlib.import_module(package)
+        dirs = [Path(p) for p in module.__path__ if Path(p).is_dir()]
+        if not dirs:
+            raise
+        return dirs[0]
 
 
 def prompt_path(name: str) -> Path:

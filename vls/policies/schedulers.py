@@ -151,9 +151,17 @@ class FlowSchedule:
     ) -> tuple[Tensor, Tensor]:
         """One step ``t -> t_next > t``. Returns ``(x_{t_next}, x̂1)``.
 
-        ``noise = 0`` is exactly Euler (``x + (t_next - t) v``). ``noise = s ∈ (0, 1]`` replaces a
-        share ``s²`` of the implied noise ``ε̂ = x_t - t v`` with fresh noise, keeping the marginal
-        path ``t·a + (1-t)·ε``: the stochastic sampler that lets resampled copies diverge.
+        ``noise = 0`` is exactly Euler (``x + (t_next - t) v``). ``noise = η ∈ (0, 1]`` is the
+        flow analogue of DDIM's η: with ``x̂1`` and the implied noise ``ε̂ = x_t - t v``,
+
+            x_{t_next} = t_next x̂1 + sqrt((1 - t_next)² - c²) ε̂ + c ξ,   ξ ~ N(0, I),
+
+        where ``c = η · c_max`` and ``c_max`` is the std of the forward-process posterior
+        ``q(x_{t_next} | x_t, a)`` (the DDPM variance of this path). ``η = 1`` is the DDPM-like
+        sampler; for every η the marginals converge to the path ``t·a + (1-t)·ε`` as steps
+        shrink (tested on Gaussian data, where the exact velocity is known). The fresh noise lets resampled
+        copies of a particle diverge. (Re-drawing a fixed share of ε̂ regardless of the step size
+        would shrink the sample spread toward the posterior mean.)
         """
         if not t < t_next <= 1:
             raise ValueError(f"need t < t_next <= 1, got t={t}, t_next={t_next}")
@@ -162,8 +170,17 @@ class FlowSchedule:
         x1 = self.predict_x1(x_t, v, t)
         eps = x_t - t * v
         if noise > 0 and t_next < 1:
-            eps = math.sqrt(1 - noise**2) * eps + noise * _randn_like(x_t, generator)
+            c = noise * self.posterior_std(t, t_next)
+            s_next = 1 - t_next
+            return t_next * x1 + math.sqrt(max(s_next**2 - c**2, 0.0)) * eps + c * _randn_like(x_t, generator), x1
         return t_next * x1 + (1 - t_next) * eps, x1
+
+    @staticmethod
+    def posterior_std(t: float, t_next: float) -> float:
+        """Std of ``q(x_{t_next} | x_t, a)`` for ``t < t_next < 1`` on the path ``t·a + (1-t)·ε``."""
+        s_t, s_next = 1 - t, 1 - t_next
+        ratio = t / t_next
+        return s_next * math.sqrt(max(s_t**2 - (ratio * s_next) ** 2, 0.0)) / s_t
 
     @staticmethod
     def renoise(

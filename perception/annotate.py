@@ -1,0 +1,75 @@
+"""The image a VLM is shown: the RGB frame with a numbered marker on every keypoint.
+
+Markers are white discs with a black rim and the keypoint index (0-based, the row of the
+``keypoints`` array) in black; where discs overlap, later indices are drawn on top. Optional
+mask outlines tint each object's region boundary.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+_OUTLINE_COLORS = [(255, 200, 0), (0, 220, 255), (255, 80, 255), (120, 255, 120), (255, 140, 60)]
+
+
+def annotate(
+    rgb: np.ndarray,
+    pixels: np.ndarray,
+    *,
+    masks: Mapping[str, np.ndarray] | None = None,
+    scale: float | None = None,
+) -> np.ndarray:
+    """Draw numbered keypoint markers on a copy of ``rgb``.
+
+    rgb: (H, W, 3) uint8. pixels: (K, 2) int (u, v); markers outside the image are skipped.
+    masks: optional {name: (H, W) bool} whose outlines are drawn first. scale: image upscaling
+    factor before drawing, so numbers stay legible on small renders (default: up to ~640 px
+    wide). Returns (H*s, W*s, 3) uint8 RGB.
+    """
+    img = np.ascontiguousarray(np.asarray(rgb, dtype=np.uint8))
+    if img.ndim != 3 or img.shape[2] != 3:
+        raise ValueError(f"rgb must be (H, W, 3) uint8, got shape {img.shape}")
+    h, w = img.shape[:2]
+    s = scale if scale is not None else max(1.0, 640.0 / w)
+    if s != 1.0:
+        img = cv2.resize(img, (round(w * s), round(h * s)), interpolation=cv2.INTER_NEAREST)
+    out = img.copy()
+    for i, mask in enumerate((masks or {}).values()):
+        m = np.asarray(mask, np.uint8)
+        if s != 1.0:
+            m = cv2.resize(m, (out.shape[1], out.shape[0]), interpolation=cv2.INTER_NEAREST)
+        contours, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+        cv2.drawContours(out, contours, -1, _OUTLINE_COLORS[i % len(_OUTLINE_COLORS)], 1, cv2.LINE_AA)
+    pixels = np.asarray(pixels).reshape(-1, 2)
+    radius = max(7, round(0.022 * out.shape[1]))
+    font_scale = radius / 20.0
+    for idx, (u, v) in enumerate(pixels.tolist()):
+        if not (0 <= u < w and 0 <= v < h):
+            continue
+        c = (round((u + 0.5) * s - 0.5), round((v + 0.5) * s - 0.5))
+        cv2.circle(out, c, radius, (255, 255, 255), -1, cv2.LINE_AA)
+        cv2.circle(out, c, radius, (0, 0, 0), max(1, radius // 8), cv2.LINE_AA)
+        text = str(idx)
+        (tw, th), _ = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, font_scale, 1)
+        if tw > 1.6 * radius:  # two or more digits: shrink to fit the disc
+            font_scale_i = font_scale * 1.6 * radius / tw
+            (tw, th), _ = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, font_scale_i, 1)
+        else:
+            font_scale_i = font_scale
+        org = (c[0] - tw // 2, c[1] + th // 2)
+        cv2.putText(out, text, org, cv2.FONT_HERSHEY_SIMPLEX, font_scale_i, (0, 0, 0),
+                    max(1, round(font_scale_i * 2)), cv2.LINE_AA)
+    return out
+
+
+def save_png(rgb: np.ndarray, path: str | Path) -> Path:
+    """Write an (H, W, 3) uint8 RGB image as PNG; returns the path."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    if not cv2.imwrite(str(path), cv2.cvtColor(np.asarray(rgb, np.uint8), cv2.COLOR_RGB2BGR)):
+        raise OSError(f"could not write {path}")
+    return path

@@ -1,0 +1,580 @@
+"""Layer 3 of the sandbox: a plain-data description of a traced stage and its replay.
+
+The worker traces each stage with ``make_fx`` into ATen operations, checks every operation
+against ``ATEN_OPS`` and writes the graph as JSON-compatible data (never pickle, TorchScript or
+``torch.export`` files, which can themselves carry code). The parent rebuilds it with
+``ReplayGraph.from_dict``, which resolves every op name through this module's own table and
+validates every reference, constant, argument type and recorded shape before anything runs;
+it then replays the graph with ordinary autograd.
+
+Description format (``FORMAT``)::
+
+    {"format": "vls-reward-graph/1",
+     "float_dtype": "float32",                      # the dtype the trace ran in
+     "inputs": [{"name": "keypoints", "shape": [K, 3]}, {"name": "traj", "shape": [1, T, 3]}],
+     "constants": {"c0": {"dtype": "int64", "shape": [1], "data": [0]}},
+     "nodes": [{"name": "n0", "op": "aten.index.Tensor", "args": [{"ref": "keypoints"},
+                [{"ref": "c0"}]], "kwargs": {}, "shape": [1, 3]}, ...],
+     "output": "n12"}
+
+Argument encoding: numbers, booleans, null and lists as themselves; a tensor produced earlier as
+``{"ref": name}``; ``{"float": "inf" | "-inf" | "nan"}``; ``{"dtype": name}``,
+``{"device": "cpu"}``, ``{"layout": "strided"}``, ``{"memory_format": name}``,
+``{"str": word}`` (short lowercase option words such as a rounding mode).
+
+Per-particle semantics. A stage is traced with a batch of ONE trajectory, traj (1, T, 3), so the
+graph computes r_b = R_s(P, traj[b:b+1]) for one particle. ``per_particle`` evaluates it for all
+B particles at once with ``torch.func.vmap`` over the particle dimension, giving (B,) values
+whose gradient w.r.t. traj[b] is exactly dr_b/dtraj[b]. For a program in the paper's format,
+which returns the mean over the batch of independent per-particle terms, r_b is that term and
+mean_b r_b equals the program's own value on the whole batch (the worker verifies this,
+so a program that mixes particles is rejected instead of being silently reinterpreted).
+
+Dtype and device. Tensors that the trace created in ``float_dtype`` (constants, factory calls,
+``.float()``) are created in the floating dtype of the inputs at replay, and every device
+argument becomes the inputs' device, so a graph traced on CPU in float32 runs on any device in
+float32 or float64.
+"""
+
+from __future__ import annotations
+
+import math
+import operator
+import re
+from dataclasses import dataclass
+
+import torch
+
+FORMAT = "vls-reward-graph/1"
+
+# ATen operator packets a reward graph may contain (any overload except out= variants).
+# Pure tensor math only: no in-place ops (trailing "_"), no random sampling, no copy_/set_,
+# no _local_scalar_dense (data-dependent Python values), nothing that allocates uninitialised
+# memory or reaches storage.
+ATEN_OPS = frozenset("""
+add sub rsub mul div neg pow abs sqrt rsqrt exp exp2 log log2 log10 log1p expm1 sin cos tan
+sinh cosh tanh asin acos atan asinh acosh atanh atan2 sigmoid reciprocal sign sgn floor ceil
+round trunc frac remainder fmod hypot lerp erf clamp clamp_min clamp_max minimum maximum fmin
+fmax where relu softplus heaviside xlogy addcmul nan_to_num square masked_fill
+sum mean prod amax amin max min argmax argmin logsumexp cumsum cumprod var std var_mean
+std_mean linalg_vector_norm norm median topk sort all any
+_softmax _log_softmax
+gt lt ge le eq ne logical_and logical_or logical_not logical_xor bitwise_and bitwise_or
+bitwise_xor bitwise_not isnan isinf isfinite
+view _unsafe_view reshape unsqueeze squeeze permute transpose t expand select slice index
+index_select gather cat stack split split_with_sizes unbind flip roll repeat repeat_interleave
+diagonal diag diag_embed tril triu clone alias detach lift_fresh_copy _to_copy
+arange full zeros ones zeros_like ones_like full_like scalar_tensor eye linspace new_zeros
+new_ones new_full
+mm bmm addmm dot mv linalg_cross cross _cdist_forward _euclidean_dist
+mse_loss smooth_l1_loss huber_loss
+""".split())
+
+DTYPES = {
+    "float32": torch.float32, "float64": torch.float64, "float16": torch.float16,
+    "bfloat16": torch.bfloat16, "int64": torch.int64, "int32": torch.int32,
+    "int16": torch.int16, "int8": torch.int8, "uint8": torch.uint8, "bool": torch.bool,
+}
+DTYPE_NAMES = {v: k for k, v in DTYPES.items()}
+MEMORY_FORMATS = {
+    "contiguous_format": torch.contiguous_format, "preserve_format": torch.preserve_format,
+}
+MEMORY_FORMAT_NAMES = {v: k for k, v in MEMORY_FORMATS.items()}
+WORD_RE = re.compile(r"^[a-z_]{1,24}$")
+NODE_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]{0,63}$")
+
+
+class GraphError(ValueError):
+    """A graph description is malformed or uses something outside the op table."""
+
+
+class GraphTooLarge(GraphError):
+    """A graph exceeds GraphLimits (too many ops or constant elements, too large a tensor)."""
+
+
+@dataclass(frozen=True)
+class GraphLimits:
+    """Bounds on a graph description (checked before replay)."""
+
+    max_nodes: int = 20_000
+    max_constant_elements: int = 1_000_000
+    max_node_elements: int = 10_000_000
+
+    def __post_init__(self):
+        for name in ("max_nodes", "max_constant_elements", "max_node_elements"):
+            if getattr(self, name) < 1:
+                raise ValueError(f"GraphLimits.{name} must be >= 1")
+
+
+def op_name(target) -> str:
+    """'aten.mul.Tensor' for torch.ops.aten.mul.Tensor; 'getitem' for operator.getitem."""
+    if target is operator.getitem:
+        return "getitem"
+    if isinstance(target, torch._ops.OpOverload):
+        return f"{target.namespace}.{target._opname}.{target._overloadname}"
+    return repr(target)
+
+
+def resolve_op(name: str):
+    """The callable for an allowed op name from this module's own table, else GraphError."""
+    if name == "getitem":
+        return operator.getitem
+    parts = name.split(".")
+    if len(parts) != 3 or parts[0] != "aten":
+        raise GraphError(f"op {name!r} is not an ATen op of the form aten.<op>.<overload>")
+    _, packet, overload = parts
+    if packet not in ATEN_OPS:
+        raise GraphError(f"op {name!r} is not on the reward-graph allowlist")
+    if overload.endswith("out") or "_out" in overload:
+        raise GraphError(f"op {name!r}: out= overloads are not allowed")
+    try:
+        return getattr(getattr(torch.ops.aten, packet), overload)
+    except AttributeError as exc:
+        raise GraphError(f"op {name!r} does not exist in this torch {torch.__version__}") from exc
+
+
+# -------------------------------------------------------------------------------------------
+# Tracing side (worker): fx GraphModule -> description
+
+# Ops whose output aliases an input: a tensor seen through one of these is not "fresh".
+VIEW_OPS = frozenset("""
+view _unsafe_view reshape unsqueeze squeeze permute transpose t expand select slice alias
+detach diagonal unbind split split_with_sizes as_strided real imag view_as
+""".split())
+
+
+def remove_internal_mutations(gm: torch.fx.GraphModule) -> torch.fx.GraphModule:
+    """Rewrite in-place ops on fresh temporaries into their out-of-place forms.
+
+    Some composite ops decompose into in-place updates of temporaries they created
+    (``cosine_similarity`` clamps a cloned norm with ``clamp_min_``). For a node
+    ``y = op_(x, ...)`` where ``x`` was produced by a non-view op of this graph and no view of
+    ``x`` exists, the node becomes ``y = op(x, ...)`` and every later reader of ``x`` reads
+    ``y`` instead, which is exactly what the mutation meant. Anything else (mutating an input,
+    a constant or a view) raises GraphError.
+    """
+    graph = gm.graph
+    order = {node: i for i, node in enumerate(graph.nodes)}
+    for node in list(graph.nodes):
+        if node.op != "call_function" or not isinstance(node.target, torch._ops.OpOverload):
+            continue
+        packet = node.target._opname
+        if not packet.endswith("_") or packet.startswith("_"):
+            continue
+        base = packet[:-1]
+        name = op_name(node.target)
+        if base not in ATEN_OPS or base in VIEW_OPS:
+            raise GraphError(f"in-place op {name} is not allowed")
+        try:
+            functional = getattr(getattr(torch.ops.aten, base), node.target._overloadname)
+        except AttributeError as exc:
+            raise GraphError(f"in-place op {name} has no out-of-place form") from exc
+        mutated = node.args[0] if node.args else None
+        if not isinstance(mutated, torch.fx.Node) or mutated.op != "call_function" \
+                or not isinstance(mutated.target, torch._ops.OpOverload) \
+                or mutated.target._opname in VIEW_OPS:
+            raise GraphError(f"in-place op {name} modifies an input, a constant or a view")
+        if any(isinstance(u.target, torch._ops.OpOverload) and u.target._opname in VIEW_OPS
+               for u in mutated.users):
+            raise GraphError(f"in-place op {name} modifies a tensor that has views")
+        with graph.inserting_before(node):
+            replacement = graph.call_function(functional, node.args, node.kwargs)
+        replacement.meta = dict(node.meta)
+        order[replacement] = order[node]
+        node.replace_all_uses_with(replacement)
+        for user in list(mutated.users):
+            if user is not replacement and order.get(user, -1) > order[node]:
+                user.replace_input_with(mutated, replacement)
+        graph.erase_node(node)
+    graph.lint()
+    gm.recompile()
+    return gm
+
+
+
+INPUT_NAMES = ("keypoints", "traj")
+
+
+def trace_stage(fn, keypoints: torch.Tensor, traj: torch.Tensor,
+                limits: GraphLimits | None = None) -> dict:
+    """Trace ``fn(keypoints (K,3), traj (1,T,3))`` into ATen ops and describe it.
+
+    Exceptions raised by ``fn`` propagate unchanged (the caller classifies them); the
+    data-dependent-value error of make_fx (float()/if on a tensor) is a RuntimeError whose
+    message names ``_local_scalar_dense``.
+    """
+    from torch.fx.experimental.proxy_tensor import make_fx
+
+    gm = make_fx(fn, tracing_mode="real")(keypoints, traj)
+    remove_internal_mutations(gm)
+    return describe_graph(gm, INPUT_NAMES, limits)
+
+
+def describe_graph(gm: torch.fx.GraphModule, input_names: tuple[str, str] = INPUT_NAMES,
+                   limits: GraphLimits | None = None) -> dict:
+    """Serialize a make_fx GraphModule into the plain-data description.
+
+    Raises GraphError for ops outside ATEN_OPS or argument types outside the encoding.
+    """
+    limits = limits or GraphLimits()
+    names: dict[str, str] = {}
+    inputs, constants, nodes = [], {}, []
+    output = None
+    float_dtype = None
+    n_const = 0
+    for node in gm.graph.nodes:
+        if node.op == "placeholder":
+            if len(inputs) >= 2:
+                raise GraphError("a stage graph must have exactly two inputs")
+            name = input_names[len(inputs)]
+            names[node.name] = name
+            val = node.meta.get("val")
+            inputs.append({"name": name, "shape": list(val.shape)})
+            if val.is_floating_point():
+                float_dtype = val.dtype
+        elif node.op == "get_attr":
+            value = getattr(gm, node.target)
+            if not isinstance(value, torch.Tensor):
+                raise GraphError(f"constant {node.target!r} is not a tensor")
+            value = value.detach().cpu()
+            if value.dtype not in DTYPE_NAMES:
+                raise GraphError(f"constant of dtype {value.dtype} is not supported")
+            n_const += value.numel()
+            if n_const > limits.max_constant_elements:
+                raise GraphTooLarge(f"constants exceed {limits.max_constant_elements} elements")
+            name = f"c{len(constants)}"
+            names[node.name] = name
+            data = value.reshape(-1).tolist()
+            if value.is_floating_point():
+                data = [_encode_float(x) for x in data]
+            constants[name] = {"dtype": DTYPE_NAMES[value.dtype], "shape": list(value.shape),
+                               "data": data}
+        elif node.op == "call_function":
+            op = op_name(node.target)
+            resolve_op(op)
+            name = f"n{len(nodes)}"
+            names[node.name] = name
+            entry = {"name": name, "op": op, "args": _encode(list(node.args), names),
+                     "kwargs": {str(k): _encode(v, names) for k, v in node.kwargs.items()}}
+            shape = _meta_shape(node)
+            if shape is not None:
+                flat = shape if not shape or not isinstance(shape[0], list) else max(
+                    shape, key=math.prod)
+                if math.prod(flat) > limits.max_node_elements:
+                    raise GraphTooLarge(f"op {op} makes a tensor of shape {flat}, more than "
+                                        f"{limits.max_node_elements} elements")
+                entry["shape"] = shape
+            nodes.append(entry)
+            if len(nodes) > limits.max_nodes:
+                raise GraphTooLarge(f"graph has more than {limits.max_nodes} operations")
+        elif node.op == "output":
+            out = node.args[0]
+            if isinstance(out, (list, tuple)):
+                if len(out) != 1:
+                    raise GraphError("a stage graph must have exactly one output")
+                out = out[0]
+            if not isinstance(out, torch.fx.Node):
+                raise GraphError("the stage output is not a traced tensor")
+            output = names[out.name]
+        else:
+            raise GraphError(f"unsupported graph node kind {node.op!r}")
+    if output is None or len(inputs) != 2:
+        raise GraphError("graph has no output or not two inputs")
+    return {"format": FORMAT, "float_dtype": DTYPE_NAMES[float_dtype or torch.float32],
+            "inputs": inputs, "constants": constants, "nodes": nodes, "output": output}
+
+
+def _encode_float(x: float):
+    if math.isfinite(x):
+        return x
+    return {"float": "nan" if math.isnan(x) else ("inf" if x > 0 else "-inf")}
+
+
+def _meta_shape(node: torch.fx.Node):
+    val = node.meta.get("val")
+    if isinstance(val, torch.Tensor):
+        return list(val.shape)
+    if isinstance(val, (list, tuple)) and all(isinstance(v, torch.Tensor) for v in val):
+        return [list(v.shape) for v in val]
+    return None
+
+
+def _encode(value, names: dict[str, str]):
+    if isinstance(value, torch.fx.Node):
+        return {"ref": names[value.name]}
+    if value is None or isinstance(value, bool) or isinstance(value, int):
+        return value
+    if isinstance(value, float):
+        return _encode_float(value)
+    if isinstance(value, (list, tuple)):
+        return [_encode(v, names) for v in value]
+    if isinstance(value, torch.dtype):
+        if value not in DTYPE_NAMES:
+            raise GraphError(f"dtype {value} is not supported")
+        return {"dtype": DTYPE_NAMES[value]}
+    if isinstance(value, torch.device):
+        return {"device": value.type}
+    if isinstance(value, torch.layout):
+        if value is not torch.strided:
+            raise GraphError(f"layout {value} is not supported")
+        return {"layout": "strided"}
+    if isinstance(value, torch.memory_format):
+        if value not in MEMORY_FORMAT_NAMES:
+            raise GraphError(f"memory format {value} is not supported")
+        return {"memory_format": MEMORY_FORMAT_NAMES[value]}
+    if isinstance(value, str) and WORD_RE.match(value):
+        return {"str": value}
+    raise GraphError(f"op argument of type {type(value).__name__} is not supported")
+
+
+# -------------------------------------------------------------------------------------------
+# Replay side (parent): description -> validated program of resolved ops
+
+
+@dataclass(frozen=True)
+class _Node:
+    name: str
+    fn: object
+    args: tuple
+    kwargs: dict
+    shape: tuple | None
+
+
+@dataclass(frozen=True)
+class _Ref:
+    name: str
+
+
+@dataclass(frozen=True)
+class _Marker:
+    kind: str  # "device" or "float_dtype"
+
+
+_DEVICE = _Marker("device")
+_FLOAT = _Marker("float_dtype")
+
+
+class ReplayGraph:
+    """A validated stage graph, run with this process's own ATen ops and ordinary autograd.
+
+    ``__call__(keypoints (K,3), traj (1,T,3)) -> ()``; ``per_particle(keypoints (K,3),
+    traj (B,T,3)) -> (B,)``.
+    """
+
+    def __init__(self, description: dict, nodes, constants, output: str, input_shapes,
+                 float_dtype: torch.dtype):
+        self.description = description
+        self._nodes = nodes
+        self._constants = constants  # name -> (cpu tensor, is traced float dtype)
+        self._output = output
+        self.input_shapes = input_shapes
+        self.float_dtype = float_dtype
+        self._cache: dict = {}
+
+    @property
+    def num_ops(self) -> int:
+        return len(self._nodes)
+
+    def ops(self) -> list[str]:
+        return [n["op"] for n in self.description["nodes"]]
+
+    @classmethod
+    def from_dict(cls, data: dict, limits: GraphLimits | None = None) -> ReplayGraph:
+        """Validate a description and resolve its ops; raise GraphError if anything is off."""
+        limits = limits or GraphLimits()
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise GraphError(f"not a {FORMAT} description")
+        float_dtype = _dtype(data.get("float_dtype"))
+        if not float_dtype.is_floating_point:
+            raise GraphError("float_dtype must be a floating dtype")
+        inputs = data.get("inputs")
+        if not isinstance(inputs, list) or len(inputs) != 2:
+            raise GraphError("a stage graph has exactly two inputs")
+        known: set[str] = set()
+        shapes = []
+        for item in inputs:
+            name = _name(item.get("name") if isinstance(item, dict) else None)
+            shapes.append(_shape(item.get("shape"), limits))
+            known.add(name)
+        input_names = [item["name"] for item in inputs]
+        constants = {}
+        n_const = 0
+        consts = data.get("constants", {})
+        if not isinstance(consts, dict):
+            raise GraphError("constants must be a mapping")
+        for name, spec in consts.items():
+            _name(name)
+            if name in known:
+                raise GraphError(f"duplicate name {name!r}")
+            if not isinstance(spec, dict):
+                raise GraphError(f"constant {name!r} is malformed")
+            dtype = _dtype(spec.get("dtype"))
+            shape = _shape(spec.get("shape"), limits)
+            numel = math.prod(shape)
+            n_const += numel
+            if n_const > limits.max_constant_elements:
+                raise GraphTooLarge(f"constants exceed {limits.max_constant_elements} elements")
+            flat = spec.get("data")
+            if not isinstance(flat, list) or len(flat) != numel:
+                raise GraphError(f"constant {name!r} has {len(flat) if isinstance(flat, list) else '?'}"
+                                 f" values for shape {shape}")
+            values = [_number(v) for v in flat]
+            tensor = torch.tensor(values, dtype=dtype).reshape(shape)
+            constants[name] = (tensor, dtype == float_dtype)
+            known.add(name)
+        raw_nodes = data.get("nodes")
+        if not isinstance(raw_nodes, list) or len(raw_nodes) > limits.max_nodes:
+            raise GraphTooLarge(f"nodes must be a list of at most {limits.max_nodes} operations")
+        nodes = []
+        for item in raw_nodes:
+            if not isinstance(item, dict):
+                raise GraphError("a node must be a mapping")
+            name = _name(item.get("name"))
+            if name in known:
+                raise GraphError(f"duplicate name {name!r}")
+            fn = resolve_op(str(item.get("op")))
+            raw_args, raw_kwargs = item.get("args", []), item.get("kwargs", {})
+            if not isinstance(raw_args, list) or not isinstance(raw_kwargs, dict):
+                raise GraphError(f"node {name!r}: args must be a list and kwargs a mapping")
+            args = _decode(raw_args, known, float_dtype)
+            kwargs = {}
+            for key, raw in raw_kwargs.items():
+                if not isinstance(key, str) or not WORD_RE.match(key):
+                    raise GraphError(f"node {name!r}: bad keyword {key!r}")
+                kwargs[key] = _decode(raw, known, float_dtype)
+            shape = item.get("shape")
+            if shape is not None:
+                if shape and isinstance(shape[0], list):
+                    shape = tuple(_shape(s, limits) for s in shape)
+                else:
+                    shape = _shape(shape, limits)
+                    if math.prod(shape) > limits.max_node_elements:
+                        raise GraphTooLarge(f"node {name!r} would hold {math.prod(shape)} elements;"
+                                         f" the limit is {limits.max_node_elements}")
+            if fn is operator.getitem and not (len(args) == 2 and isinstance(args[0], _Ref)
+                                               and type(args[1]) is int):
+                raise GraphError(f"node {name!r}: getitem takes (node, int)")
+            nodes.append(_Node(name, fn, tuple(args), kwargs, shape))
+            known.add(name)
+        output = data.get("output")
+        if output not in known:
+            raise GraphError("graph output refers to an unknown node")
+        return cls(data, tuple(nodes), constants, output, tuple(shapes), float_dtype)
+
+    def __call__(self, keypoints: torch.Tensor, traj: torch.Tensor) -> torch.Tensor:
+        """Run the graph on keypoints (K,3) and ONE trajectory traj (1,T,3) -> 0-dim reward."""
+        dtype = torch.promote_types(keypoints.dtype, traj.dtype)
+        if not dtype.is_floating_point:
+            raise TypeError(f"keypoints/traj must be floating point, got {dtype}")
+        device = traj.device
+        env: dict[str, object] = {}
+        for (name, _), value in zip(self._input_items(), (keypoints, traj), strict=True):
+            env[name] = value
+        for name, (tensor, is_float) in self._constants.items():
+            env[name] = self._constant(name, tensor, is_float, dtype, device)
+        context = {"device": device, "float_dtype": dtype}
+        for node in self._nodes:
+            args = _bind(node.args, env, context)
+            kwargs = _bind(node.kwargs, env, context)
+            value = node.fn(*args, **kwargs)
+            if node.shape is not None and isinstance(value, torch.Tensor) \
+                    and tuple(value.shape) != node.shape:
+                raise GraphError(f"node {node.name}: shape {tuple(value.shape)} differs from the "
+                                 f"traced shape {node.shape}")
+            env[node.name] = value
+        return env[self._output]
+
+    def per_particle(self, keypoints: torch.Tensor, traj: torch.Tensor) -> torch.Tensor:
+        """Rewards of every particle: keypoints (K,3), traj (B,T,3) -> (B,)."""
+        return torch.func.vmap(self, in_dims=(None, 0))(keypoints, traj.unsqueeze(1))
+
+    def _input_items(self):
+        return [(item["name"], item["shape"]) for item in self.description["inputs"]]
+
+    def _constant(self, name, tensor, is_float, dtype, device):
+        key = (name, dtype, str(device))
+        value = self._cache.get(key)
+        if value is None:
+            value = tensor.to(device=device, dtype=dtype if is_float else tensor.dtype)
+            self._cache[key] = value
+        return value
+
+
+def _name(value) -> str:
+    if not isinstance(value, str) or not NODE_NAME_RE.match(value):
+        raise GraphError(f"bad name {value!r}")
+    return value
+
+
+def _dtype(value) -> torch.dtype:
+    if not isinstance(value, str) or value not in DTYPES:
+        raise GraphError(f"unknown dtype {value!r}; known: {sorted(DTYPES)}")
+    return DTYPES[value]
+
+
+def _shape(value, limits: GraphLimits) -> tuple[int, ...]:
+    if not isinstance(value, list) or len(value) > 8 \
+            or not all(type(v) is int and 0 <= v <= limits.max_node_elements for v in value):
+        raise GraphError(f"bad shape {value!r}")
+    if math.prod(value) > limits.max_node_elements:
+        raise GraphTooLarge(f"shape {value} exceeds {limits.max_node_elements} elements")
+    return tuple(value)
+
+
+def _number(value):
+    if isinstance(value, dict):
+        if set(value) == {"float"} and value["float"] in ("inf", "-inf", "nan"):
+            return float(value["float"])
+        raise GraphError(f"bad number {value!r}")
+    if value is None or not isinstance(value, (bool, int, float)):
+        raise GraphError(f"bad number {value!r}")
+    return value
+
+
+def _decode(value, known: set[str], float_dtype: torch.dtype):
+    if value is None or isinstance(value, (bool, int, float)):
+        return value
+    if isinstance(value, list):
+        return [_decode(v, known, float_dtype) for v in value]
+    if isinstance(value, dict) and len(value) == 1:
+        (key, inner), = value.items()
+        if key == "ref":
+            if inner not in known:
+                raise GraphError(f"reference to unknown or later node {inner!r}")
+            return _Ref(inner)
+        if key == "float":
+            return _number(value)
+        if key == "dtype":
+            dtype = _dtype(inner)
+            return _FLOAT if dtype == float_dtype else dtype
+        if key == "device":
+            if not isinstance(inner, str) or not WORD_RE.match(inner):
+                raise GraphError(f"bad device {inner!r}")
+            return _DEVICE
+        if key == "layout":
+            if inner != "strided":
+                raise GraphError(f"layout {inner!r} is not supported")
+            return torch.strided
+        if key == "memory_format":
+            if inner not in MEMORY_FORMATS:
+                raise GraphError(f"memory format {inner!r} is not supported")
+            return MEMORY_FORMATS[inner]
+        if key == "str":
+            if not isinstance(inner, str) or not WORD_RE.match(inner):
+                raise GraphError(f"bad option word {inner!r}")
+            return inner
+    raise GraphError(f"bad argument {value!r}")
+
+
+def _bind(value, env: dict, context: dict):
+    if isinstance(value, _Ref):
+        return env[value.name]
+    if value is _DEVICE:
+        return context["device"]
+    if value is _FLOAT:
+        return context["float_dtype"]
+    if isinstance(value, (list, tuple)):
+        return [_bind(v, env, context) for v in value]
+    if isinstance(value, dict):
+        return {k: _bind(v, env, context) for k, v in value.items()}
+    return value

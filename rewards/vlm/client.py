@@ -1,0 +1,220 @@
+"""``VLMClient``: the backend-independent part of talking to a vision-language model.
+
+A backend implements one method, ``_complete(query) -> reply text``, for a conversation of
+``Message``s (``query.request`` carries the structured request for backends that read it, such
+as the mock). Everything else lives here, the same for every backend:
+
+- prompt rendering from ``prompts/``;
+- the reply cache (by request hash, backend, model and sampling options) and the transcript;
+- the repair loop for reward programs: extract the code, compile it in the sandbox
+  (``rewards.compile_program``), and on rejection send the reason, line and short message back,
+  at most ``cfg.max_repairs`` answers, then ``RewardGenerationFailed``;
+- stage queries: render, ask, parse ``stage N / guidance`` (re-asking on unreadable replies).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+from rewards.vlm.cache import ReplyCache
+from rewards.vlm.config import VLMConfig
+from rewards.vlm.errors import (
+    NoCodeFound,
+    RewardGenerationFailed,
+    StageQueryFailed,
+    StageReplyUnreadable,
+    VLMCannotAnswer,
+    VLMRequestError,
+)
+from rewards.vlm.hashing import cache_key, image_sha, request_hash
+from rewards.vlm.parsing import extract_code, parse_stage_decision, parse_stage_descriptions
+from rewards.vlm.prompting import (
+    render_repair,
+    render_reward_prompt,
+    render_stage_prompt,
+    render_stage_repair,
+)
+from rewards.vlm.schema import Message, RewardRequest, RewardResponse, StageDecision, StageRequest
+from rewards.vlm.transcript import Exchange, Transcript
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class Query:
+    """One conversation to answer.
+
+    kind: "reward", "repair", "stage" or "stage_repair".
+    messages: the whole conversation so far, the last one from the user.
+    request: the ``RewardRequest`` or ``StageRequest`` it was rendered from.
+    request_hash: content hash of ``kind`` and ``messages`` (``hashing.request_hash``).
+    """
+
+    kind: str
+    messages: list[Message]
+    request: RewardRequest | StageRequest
+    request_hash: str
+
+
+class VLMClient:
+    """Base class of the backends; see the module docstring. Subclasses set ``name``."""
+
+    name = "base"
+    default_model = ""
+
+    def __init__(self, cfg: VLMConfig) -> None:
+        self.cfg = cfg
+        self.model = cfg.model or self.default_model
+        self.transcript = Transcript()
+        self.cache = ReplyCache(cfg.cache_dir) if cfg.cache_dir else None
+        self.calls = 0  # answers produced by the backend itself (not from the cache)
+        self._listeners: list[Callable[[dict[str, Any]], None]] = []
+
+    # ---- what a backend implements -------------------------------------------------------
+    def _complete(self, query: Query) -> str:
+        raise NotImplementedError(f"{type(self).__name__} must implement _complete(query) -> str")
+
+    # ---- transcript ----------------------------------------------------------------------
+    def add_listener(self, fn: Callable[[dict[str, Any]], None]) -> None:
+        """Call ``fn(exchange_dict)`` for every exchange (e.g. ``EpisodeRecorder.add_vlm``)."""
+        self._listeners.append(fn)
+
+    def new_transcript(self) -> Transcript:
+        """Start an empty transcript (e.g. per episode) and return the finished one."""
+        done, self.transcript = self.transcript, Transcript()
+        return done
+
+    def _record(self, exchange: Exchange) -> None:
+        self.transcript.add(exchange)
+        if self.cfg.record_to:
+            Transcript.append_line(self.cfg.record_to, exchange)
+        for fn in self._listeners:
+            fn(exchange.to_dict())
+
+    # ---- one request ---------------------------------------------------------------------
+    def _options(self) -> dict[str, Any]:
+        return {"temperature": self.cfg.temperature, "max_tokens": self.cfg.max_tokens}
+
+    def _ask(self, kind: str, messages: list[Message], request: RewardRequest | StageRequest) -> tuple[str, Exchange]:
+        """Reply to ``messages`` through the cache; the exchange is returned unrecorded so the
+        caller can add the program and verdict first."""
+        rh = request_hash(kind, messages)
+        key = cache_key(rh, self.name, self.model, self._options())
+        reply = self.cache.get(key) if self.cache is not None and self.name != "replay" else None
+        cached = reply is not None
+        if reply is None:
+            reply = self._complete(Query(kind, messages, request, rh))
+            if not isinstance(reply, str):
+                raise TypeError(f"{type(self).__name__}._complete returned {type(reply).__name__}, not str")
+            self.calls += 1
+            if self.cache is not None and self.name != "replay":
+                self.cache.put(key, reply, request_hash=rh, backend=self.name, model=self.model, kind=kind)
+        shas = [image_sha(im) for m in messages for im in m.images]
+        exchange = Exchange(kind=kind, request_hash=rh, prompt=messages[-1].text, reply=reply,
+                            image_sha=shas, backend=self.name, model=self.model, cached=cached)
+        logger.debug("%s %s request %s (%s)", self.name, kind, rh, "cached" if cached else "asked")
+        return reply, exchange
+
+    # ---- reward programs -----------------------------------------------------------------
+    def generate_rewards(self, request: RewardRequest) -> RewardResponse:
+        """Ask for a reward program and repair it until the sandbox accepts it.
+
+        Raises ``RewardGenerationFailed`` (catch it to run the episode unsteered) after
+        ``cfg.max_repairs`` rejected answers, when the backend cannot answer this instruction,
+        or when the model stays unreachable; configuration errors (``VLMConfigError``) propagate.
+        """
+        from rewards import ProgramRejected, compile_program  # the sandbox; imported late
+
+        images = [request.annotated_image] if (self.cfg.send_images and request.annotated_image is not None) else []
+        prompt = render_reward_prompt(request, self.cfg.patterns, with_image=bool(images))
+        messages = [Message("user", prompt, images)]
+        failures: list[tuple[str, str]] = []
+        first_hash = ""
+        for attempt in range(1, self.cfg.max_repairs + 1):
+            kind = "reward" if attempt == 1 else "repair"
+            try:
+                reply, exchange = self._ask(kind, messages, request)
+            except VLMCannotAnswer as e:
+                raise RewardGenerationFailed(request.instruction, failures, str(e)) from e
+            except VLMRequestError as e:
+                raise RewardGenerationFailed(request.instruction, failures, f"model unreachable: {e}") from e
+            first_hash = first_hash or exchange.request_hash
+            line = col = detail = None
+            try:
+                source = extract_code(reply)
+                exchange.program = source
+                program = compile_program(source, num_keypoints=request.num_keypoints,
+                                          horizon=request.horizon)
+            except NoCodeFound as e:
+                reason, message = "format", str(e)
+            except ProgramRejected as e:
+                reason, message = e.reason, _rejection_message(e)
+                line, col = getattr(e, "line", None), getattr(e, "col", None)
+                detail = getattr(e, "detail", None)
+            else:
+                exchange.verdict = "accepted"
+                self._record(exchange)
+                stages = parse_stage_descriptions(source, program.num_stages)
+                logger.info("reward program accepted after %d answer(s): %d stage(s): %s",
+                            attempt, program.num_stages, "; ".join(stages))
+                return RewardResponse(source=source, stages=stages, raw=reply, program=program,
+                                      attempts=attempt, request_hash=first_hash)
+            exchange.verdict = f"rejected ({reason}): {message}"
+            self._record(exchange)
+            failures.append((reason, message))
+            tries_left = self.cfg.max_repairs - attempt
+            logger.warning("reward program rejected (%s): %s; %d tr%s left", reason, message,
+                           tries_left, "y" if tries_left == 1 else "ies")
+            if tries_left:
+                messages = messages + [
+                    Message("assistant", reply),
+                    Message("user", render_repair(reason, message, line, col, tries_left - 1, detail)),
+                ]
+        raise RewardGenerationFailed(request.instruction, failures,
+                                     f"{self.cfg.max_repairs} answer(s) rejected by the sandbox")
+
+    # ---- stage switching -----------------------------------------------------------------
+    def stage_query(self, request: StageRequest) -> StageDecision:
+        """Ask which stage the next chunk works on and whether to steer it.
+
+        Unreadable replies are re-asked with the format reminder, at most ``cfg.max_repairs``
+        answers; then ``StageQueryFailed`` (keep the current stage). Unreachable models raise
+        ``StageQueryFailed`` too.
+        """
+        images = []
+        if self.cfg.send_images:
+            images = [im for im in (request.initial_image, request.current_image) if im is not None]
+        messages = [Message("user", render_stage_prompt(request, with_images=bool(images)), images)]
+        problems: list[str] = []
+        for attempt in range(1, self.cfg.max_repairs + 1):
+            kind = "stage" if attempt == 1 else "stage_repair"
+            try:
+                reply, exchange = self._ask(kind, messages, request)
+            except VLMRequestError as e:
+                raise StageQueryFailed(f"stage query: model unreachable: {e}") from e
+            try:
+                decision = parse_stage_decision(reply, request.current_stage, request.num_stages,
+                                                request.trigger)
+            except StageReplyUnreadable as e:
+                exchange.verdict = f"unreadable: {e}"
+                self._record(exchange)
+                problems.append(str(e))
+                messages = messages + [Message("assistant", reply),
+                                       Message("user", render_stage_repair(str(e), request.num_stages))]
+                continue
+            exchange.verdict = (f"{decision.action} stage {decision.stage} guidance "
+                                f"{'on' if decision.guidance_on else 'off'}" + (" done" if decision.done else ""))
+            self._record(exchange)
+            logger.info("stage query (%s, stage %d): %s", request.trigger, request.current_stage,
+                        exchange.verdict)
+            return decision
+        raise StageQueryFailed(f"no readable stage decision in {self.cfg.max_repairs} answer(s): "
+                               + "; ".join(problems))
+
+
+def _rejection_message(exc: Exception) -> str:
+    message = getattr(exc, "message", None)
+    return str(message) if message else str(exc)

@@ -1,0 +1,153 @@
+"""``mock``: a deterministic, offline stand-in for a VLM that writes real reward programs.
+
+It reads the instruction (touch or pick-and-place, see ``instructions.py``), finds the named
+objects among the request's keypoint labels, and answers with program *source* in the paper's
+format (``num_stages``, ``stageN_guidance(keypoints, action_sequence)`` returning
+``reward.mean()``). The reply goes through the same code extraction and sandbox as any model's.
+
+- touch X: 1 stage; minus the time-weighted squared distance of the trajectory to the centre of
+  X's keypoints, the last 30% of the points weighted 3x.
+- place X on Y: stage 1 as touching X (grasp); stage 2 pulls the xy position to Y's centre at
+  every point and the height first to a hover point above Y, then (last 40%) down to the
+  release height: Y's top plus X's grasp height above the lowest keypoint, plus 1 cm.
+
+Stage queries are answered from the request: ``reward_low`` -> reinforce the stage;
+``reward_high`` on a grasp stage -> keep it with guidance off (the policy closes the gripper);
+``reward_high`` elsewhere -> advance if a next stage exists, else guidance off;
+gripper closed on a grasp stage -> advance; gripper opened on the last (placing) stage -> done.
+"""
+
+from __future__ import annotations
+
+import re
+
+import numpy as np
+
+from rewards.vlm.client import Query, VLMClient
+from rewards.vlm.instructions import ParsedInstruction, parse_instruction
+from rewards.vlm.registry import register_backend
+from rewards.vlm.schema import RewardRequest, StageRequest
+
+HOVER_M = 0.10  # hover height above the release point during transport, metres
+CLEARANCE_M = 0.01  # released object's bottom above the destination's top, metres
+
+_WEIGHTS = """\
+    T = action_sequence.shape[1]
+    timesteps = torch.arange(T, device=action_sequence.device)
+    final_start = int({late} * T)
+    weights = torch.where(timesteps >= final_start,
+                          torch.tensor(3.0, device=action_sequence.device),
+                          torch.tensor(1.0, device=action_sequence.device))
+    weights = weights / weights.sum()
+"""
+
+_APPROACH = """\
+def stage{n}_guidance(keypoints, action_sequence):
+    # {comment}
+{weights}
+    target_idx = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
+    target_pos = keypoints[target_idx].mean(dim=0)
+    dists = torch.norm(action_sequence - target_pos, dim=-1)
+    reward = -(dists ** 2 * weights).sum(dim=1)
+    return reward.mean()
+"""
+
+_PLACE = """\
+def stage{n}_guidance(keypoints, action_sequence):
+    # {comment}
+{weights}
+    dest_idx = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
+    dest_center = keypoints[dest_idx].mean(dim=0)
+    release_z = dest_center[2] + {dz_low:.3f}
+    hover_z = dest_center[2] + {dz_high:.3f}
+    z_target = torch.where(timesteps >= final_start, release_z, hover_z)
+    xy_dist = torch.norm(action_sequence[..., :2] - dest_center[:2], dim=-1)
+    z_dist = torch.abs(action_sequence[..., 2] - z_target)
+    reward = -((xy_dist ** 2 + z_dist ** 2) * weights).sum(dim=1)
+    return reward.mean()
+"""
+
+
+def _indices(labels: list[str], name: str) -> list[int]:
+    return [i for i, label in enumerate(labels) if label == name]
+
+
+def touch_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
+    idx = _indices(request.labels, parsed.target)
+    return (
+        "# Task breakdown:\n"
+        f"# Stage 1: Move the gripper to touch the {parsed.target}\n\n"
+        "num_stages = 1\n\n"
+        + _APPROACH.format(n=1, comment=f"pull the trajectory to the centre of the {parsed.target}",
+                           weights=_WEIGHTS.format(late=0.7), idx=idx)
+    )
+
+
+def place_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
+    kp = np.asarray(request.keypoints)
+    src, dst = _indices(request.labels, parsed.target), _indices(request.labels, parsed.destination)
+    lowest = float(kp[:, 2].min())
+    grasp_height = float(np.clip(kp[src, 2].mean() - lowest, 0.01, 0.10))
+    dest_mean, dest_top = float(kp[dst, 2].mean()), float(kp[dst, 2].max())
+    dz_low = dest_top + grasp_height + CLEARANCE_M - dest_mean
+    return (
+        "# Task breakdown:\n"
+        f"# Stage 1: Move the gripper to grasp the {parsed.target}\n"
+        f"# Stage 2: Carry the {parsed.target} above the {parsed.destination} and lower it onto it\n\n"
+        "num_stages = 2\n\n"
+        + _APPROACH.format(n=1, comment=f"grasp: pull the trajectory to the centre of the {parsed.target}",
+                           weights=_WEIGHTS.format(late=0.7), idx=src)
+        + "\n"
+        + _PLACE.format(n=2, comment=f"place: xy over the {parsed.destination}, hover, then lower",
+                        weights=_WEIGHTS.format(late=0.6), idx=dst, dz_low=dz_low,
+                        dz_high=dz_low + HOVER_M)
+    )
+
+
+_GRASP_WORDS = re.compile(r"\b(grasp|grab|pick|seize)\b", re.I)
+
+
+def decide_stage(request: StageRequest) -> tuple[int, bool, str, str]:
+    """(stage to answer, 0 = done; guidance on; decision word; evidence) for a stage query."""
+    s, n = request.current_stage, request.num_stages
+    grasp = bool(_GRASP_WORDS.search(request.stages[s - 1]))
+    has_next = s < n
+    if request.trigger == "reward_low":
+        return s, True, "reinforce", f"the reward of stage {s} dropped; steer toward its target again"
+    if request.trigger == "reward_high":
+        if grasp and has_next:
+            return s, False, "maintain", "the gripper is at the object; the policy finishes the grasp"
+        if has_next:
+            return s + 1, True, "advance", f"stage {s} reached its target; stage {s + 1} is next"
+        return s, False, "maintain", "the last stage is near its target; no more steering needed"
+    if request.gripper_closed is None:
+        return s, True, "maintain", "the gripper changed state; keep the current stage"
+    if request.gripper_closed:
+        if grasp and has_next:
+            return s + 1, True, "advance", "the gripper closed on the object; carry it to the next target"
+        return s, True, "maintain", "the gripper closed; keep the current stage"
+    if not has_next and not grasp:
+        return 0, False, "maintain", "the gripper opened at the last target; the task is done"
+    return s, True, "maintain", "the gripper opened before the stage was done; keep steering"
+
+
+@register_backend("mock")
+class MockVLM(VLMClient):
+    """Deterministic offline backend; see the module docstring."""
+
+    name = "mock"
+    default_model = "mock-v1"
+
+    def _complete(self, query: Query) -> str:
+        request = query.request
+        if isinstance(request, StageRequest):
+            stage, guidance, decision, evidence = decide_stage(request)
+            return (f"stage {stage}\nguidance: {'yes' if guidance else 'no'}\n"
+                    f"decision: {decision}\nevidence: {evidence}\n")
+        objects = list(dict.fromkeys(request.labels))
+        parsed = parse_instruction(request.instruction, objects)
+        source = touch_source(parsed, request) if parsed.family == "touch" else place_source(parsed, request)
+        lead = ("Here is the program again; I do not see a different way to write it."
+                if query.kind == "repair" else
+                f"The instruction is a {parsed.family} task; the program follows.")
+        return f"{lead}\n\n```python\n{source}```\n"

@@ -1,0 +1,326 @@
+"""``vls bench latency``: steered vs unsteered chunk time, side by side, with a profile."""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import io
+import json
+import logging
+import pstats
+import statistics
+import time
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+from vls.cli import add_common
+
+logger = logging.getLogger(__name__)
+
+HELP = "benchmark steered vs unsteered action-chunk latency"
+DESCRIPTION = """\
+Time one action chunk from the frozen base policy alone (B particles, plain sampler) and with
+steering (the --method, default vls-no-mcmc: gradient guidance + RBF + FK, one update per step),
+interleaved in one run at the same B, horizon and step count, and report medians and their
+ratio. The policy is the bundled checkpoint (--checkpoint NAME|DIR, default <policy>_touch_cube);
+without one, an untrained network of the same architecture (same cost), or --toy for the
+analytic Gaussian-mixture policy. The reward is a touch-the-red-cube program compiled by the
+sandbox (rewards.compile_program) scored through the joint->EE adapter; when the sandbox is
+unavailable the same program runs as direct torch code. A torch.profiler table and a phase
+breakdown of the steered chunk say where the time goes.
+
+Steering options: --config FILE (e.g. configs/steering/calvin.yaml) and --set steering.KEY=VALUE.
+Writes DIR/latency.json {device, B, T, steps, unsteered_ms, steered_ms, ratio, ...},
+DIR/profile.txt and DIR/config.yaml.
+
+example:
+  vls bench latency --policy diffusion --device cpu --B 20 --T 16 --steps 10 --out outputs/bench
+"""
+
+TOUCH_RED = '''\
+# Task breakdown:
+# Stage 1: move the gripper to the red cube
+num_stages = 1
+
+def stage1_guidance(keypoints, action_sequence):
+    T = action_sequence.shape[1]
+    steps = torch.arange(T, device=action_sequence.device)
+    weights = torch.where(steps >= int(0.7 * T), torch.tensor(3.0, device=action_sequence.device),
+                          torch.tensor(1.0, device=action_sequence.device))
+    weights = weights / weights.sum()
+    target_idx = torch.tensor([0], dtype=torch.long, device=keypoints.device)
+    target = keypoints[target_idx][0]
+    dists = torch.norm(action_sequence - target, dim=-1)
+    reward = -(dists ** 2 * weights).sum(dim=1)
+    return reward.mean()
+'''
+
+
+@dataclass
+class BenchConfig:
+    """Resolved options of one latency benchmark (written beside latency.json)."""
+
+    steering: Any  # SteeringConfig of the steered side
+    policy: str
+    method: str
+    device: str
+    B: int
+    T: int
+    steps: int
+    repeats: int
+    warmup: int
+    seed: int
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("what", choices=["latency"], help="what to benchmark")
+    parser.add_argument("--policy", choices=["diffusion", "flow"], default="diffusion",
+                        help="base policy kind (default diffusion)")
+    parser.add_argument("--checkpoint", metavar="NAME|DIR", default=None,
+                        help="policy checkpoint (default: bundled <policy>_touch_cube if present)")
+    parser.add_argument("--toy", action="store_true",
+                        help="use the analytic Gaussian-mixture toy policy instead of the U-Net")
+    parser.add_argument("--device", default="cpu", help="torch device (default cpu)")
+    parser.add_argument("--B", type=int, default=20, help="particles per chunk (default 20)")
+    parser.add_argument("--T", type=int, default=16,
+                        help="chunk horizon (default 16; a checkpoint fixes its own)")
+    parser.add_argument("--steps", type=int, default=10, help="denoising steps (default 10)")
+    parser.add_argument("--method", default="vls-no-mcmc",
+                        help="steered method (default vls-no-mcmc; see vls.steering.methods)")
+    parser.add_argument("--repeats", type=int, default=10, help="timed chunks per side (default 10)")
+    parser.add_argument("--warmup", type=int, default=2, help="untimed chunks first (default 2)")
+    parser.add_argument("--no-profile", action="store_true", help="skip the profiler pass")
+    add_common(parser, out="outputs/bench")
+
+
+def run(args: argparse.Namespace) -> int:
+    import torch
+
+    from vls.config import build_config, save_config, to_dict
+    from vls.steering import SteeringConfig, resolve_method
+
+    torch.manual_seed(args.seed)
+    for name in ("B", "T", "steps", "repeats"):
+        if getattr(args, name) < 1:
+            raise ValueError(f"--{name} must be >= 1, got {getattr(args, name)}")
+    overrides = [o.removeprefix("steering.") for o in args.overrides]
+    file_cfg = _steering_section(args.config)
+    steering = build_config(SteeringConfig, None, overrides, base={**to_dict(SteeringConfig()),
+                                                                   **file_cfg})
+    steering = replace(steering, batch_size=args.B, num_steps=args.steps)
+    device = torch.device(args.device)
+
+    policy, policy_name = _policy(args, device)
+    T = policy.horizon
+    cond, adapter, reward_fn, reward_name = _task_pieces(args, policy, device)
+    steered_cfg, _ = resolve_method(args.method, steering)
+    steered_cfg = replace(steered_cfg, batch_size=args.B)
+    plain_cfg = replace(steering, guidance=False, fk=False, rbf=False, mcmc_steps=1,
+                        select="sample")
+
+    from vls.steering import steer
+
+    def chunk(cfg, rfn, seed: int) -> None:
+        gen = torch.Generator(device=device).manual_seed(seed)
+        steer(policy, cond, rfn, adapter if rfn is not None else None, cfg, generator=gen)
+
+    def plain(seed):
+        chunk(plain_cfg, None, seed)
+
+    def steered(seed):
+        chunk(steered_cfg, reward_fn, seed)
+
+    for i in range(args.warmup):
+        plain(args.seed + i)
+        steered(args.seed + i)
+    times = {"unsteered": [], "steered": []}
+    for i in range(args.repeats):  # interleaved, so drift hits both sides alike
+        seed = args.seed + 1000 + i
+        times["unsteered"].append(_timed(plain, seed, device))
+        times["steered"].append(_timed(steered, seed, device))
+    un_ms = statistics.median(times["unsteered"])
+    st_ms = statistics.median(times["steered"])
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    profile_text, phases = ("", {})
+    if not args.no_profile:
+        profile_text, phases = _profile(steered, args.seed, device)
+        (out / "profile.txt").write_text(profile_text)
+    result = {
+        "device": str(device), "B": args.B, "T": T, "steps": args.steps,
+        "unsteered_ms": round(un_ms, 3), "steered_ms": round(st_ms, 3),
+        "ratio": round(st_ms / un_ms, 3),
+        "method": args.method, "policy": policy_name, "reward": reward_name,
+        "mcmc_steps": steered_cfg.inner_steps(policy.kind), "repeats": args.repeats,
+        "unsteered_ms_all": [round(t, 3) for t in times["unsteered"]],
+        "steered_ms_all": [round(t, 3) for t in times["steered"]],
+        "phases_ms": {k: round(v, 3) for k, v in phases.items()},
+        "threads": torch.get_num_threads(),
+    }
+    (out / "latency.json").write_text(json.dumps(result, indent=2) + "\n")
+    save_config(BenchConfig(steering=steered_cfg, policy=policy_name, method=args.method,
+                            device=str(device), B=args.B, T=T, steps=args.steps,
+                            repeats=args.repeats, warmup=args.warmup, seed=args.seed),
+                out / "config.yaml")
+    print(_table(result, phases, st_ms))
+    if profile_text:
+        print(profile_text)
+    print(f"wrote {out / 'latency.json'}")
+    return 0
+
+
+def _steering_section(path: str | None) -> dict:
+    """``--config`` may be a steering preset (with a ``steering:`` section) or a flat mapping."""
+    if path is None:
+        return {}
+    from vls.config import load_yaml
+
+    data = load_yaml(path)
+    if "steering" in data:
+        return dict(data["steering"] or {})
+    return {k: v for k, v in data.items() if k != "controller"}
+
+
+def _policy(args, device):
+    """The benchmarked policy and a name for it (checkpoint, untrained U-Net, or toy)."""
+    import torch
+
+    if args.toy:
+        from vls.steering.toy import GaussianMixturePolicy
+
+        D = 8
+        gen = torch.Generator().manual_seed(args.seed)
+        means = 0.5 * torch.randn((4, args.T, D), generator=gen)
+        pol = GaussianMixturePolicy(means, [0.2] * 4, [0.25] * 4, kind=args.policy, device=device)
+        return pol, f"toy Gaussian mixture ({args.policy})"
+    from vls.policies import PolicyConfig, load_policy, make_policy
+
+    name = args.checkpoint or f"{args.policy}_touch_cube"
+    try:
+        pol = load_policy(name, device)
+        label = f"checkpoint {name}"
+    except FileNotFoundError:
+        if args.checkpoint is not None:
+            raise
+        logger.warning("no bundled checkpoint %r yet: timing an untrained %s U-Net of the default "
+                       "architecture (same cost)", name, args.policy)
+        pol = make_policy(PolicyConfig(kind=args.policy, horizon=args.T), device)
+        pol.eval()
+        pol.requires_grad_(False)
+        label = f"untrained {args.policy} U-Net (PolicyConfig defaults)"
+    if pol.kind != args.policy:
+        raise ValueError(f"--policy {args.policy} but the checkpoint holds a {pol.kind} policy")
+    if args.checkpoint is not None and pol.horizon != args.T:
+        logger.warning("the checkpoint fixes T=%d (ignoring --T %d)", pol.horizon, args.T)
+    return pol, label
+
+
+def _task_pieces(args, policy, device):
+    """(cond, adapter, reward_fn, reward label) for the benchmark."""
+    import torch
+
+    if args.toy:
+        from vls.steering.toy import PlanarTrajectory
+
+        target = torch.tensor([0.5, 0.0, 0.0], device=device)
+
+        def toy_reward(traj):
+            return -((traj - target) ** 2).sum(-1).mean(-1)
+
+        return policy.encode(), PlanarTrajectory(), toy_reward, "toy quadratic"
+    from sim import make_env
+    from vls.policies.adapters import JointToEETrajectory
+
+    env = make_env("touch_cube", seed=args.seed)
+    obs = env.reset(seed=args.seed)
+    cond = policy.encode(obs)
+    keypoints = torch.as_tensor(obs["objects"][obs["object_mask"] > 0][:, :3], device=device)
+    adapter = JointToEETrajectory(device)
+    try:
+        from rewards import compile_program
+
+        prog = compile_program(TOUCH_RED, num_keypoints=keypoints.shape[0], horizon=policy.horizon)
+
+        def program_reward(traj):
+            return prog.reward(1, keypoints, traj)
+
+        return cond, adapter, program_reward, "compiled program (rewards.compile_program)"
+    except (ImportError, NotImplementedError) as exc:
+        logger.warning("reward sandbox unavailable (%s); running the same program as direct "
+                       "torch code", exc)
+
+    def direct_reward(traj):
+        return touch_reward_direct(keypoints, traj)
+
+    return cond, adapter, direct_reward, "direct torch (sandbox unavailable)"
+
+
+def touch_reward_direct(keypoints, traj):
+    """``TOUCH_RED`` stage 1 as trusted torch code, per particle: ``(K,3), (B,T,3) -> (B,)``."""
+    import torch
+
+    T = traj.shape[1]
+    steps = torch.arange(T, device=traj.device)
+    weights = torch.where(steps >= int(0.7 * T), 3.0, 1.0).to(traj.dtype)
+    weights = weights / weights.sum()
+    dists = torch.norm(traj - keypoints[0], dim=-1)
+    return -(dists**2 * weights).sum(dim=1)
+
+
+def _sync(device) -> None:
+    if device.type == "cuda":
+        import torch
+
+        torch.cuda.synchronize(device)
+
+
+def _timed(fn, seed: int, device) -> float:
+    _sync(device)
+    t0 = time.perf_counter()
+    fn(seed)
+    _sync(device)
+    return (time.perf_counter() - t0) * 1e3
+
+
+def _profile(steered, seed: int, device) -> tuple[str, dict[str, float]]:
+    """torch.profiler table + per-phase totals (``steer/*`` ranges) + a cProfile summary."""
+    from torch.profiler import ProfilerActivity, profile
+
+    acts = [ProfilerActivity.CPU] + ([ProfilerActivity.CUDA] if device.type == "cuda" else [])
+    with profile(activities=acts) as prof:
+        steered(seed)
+        _sync(device)
+    events = prof.key_averages()
+    phases = {e.key: e.cpu_time_total / 1e3 for e in events if e.key.startswith("steer/")}
+    table = events.table(sort_by="cpu_time_total", row_limit=18)
+    pr = cProfile.Profile()
+    pr.enable()
+    steered(seed)
+    _sync(device)
+    pr.disable()
+    buf = io.StringIO()
+    pstats.Stats(pr, stream=buf).sort_stats("cumulative").print_stats(18)
+    text = ("torch.profiler, one steered chunk (sorted by CPU time):\n" + table
+            + "\ncProfile, one steered chunk (cumulative):\n" + buf.getvalue())
+    return text, phases
+
+
+def _table(result: dict, phases: dict[str, float], steered_ms: float) -> str:
+    lines = [
+        f"policy: {result['policy']}   reward: {result['reward']}   device: {result['device']}",
+        f"B={result['B']} T={result['T']} steps={result['steps']} method={result['method']} "
+        f"(M={result['mcmc_steps']})",
+        "",
+        f"{'':<12}{'median ms':>12}",
+        f"{'unsteered':<12}{result['unsteered_ms']:>12.2f}",
+        f"{'steered':<12}{result['steered_ms']:>12.2f}",
+        f"{'ratio':<12}{result['ratio']:>12.2f}",
+    ]
+    if phases:
+        lines += ["", f"{'phase (profiled chunk)':<26}{'ms':>10}{'share':>8}"]
+        total = sum(phases.values()) or 1.0
+        for key, ms in sorted(phases.items(), key=lambda kv: -kv[1]):
+            lines.append(f"{key:<26}{ms:>10.2f}{ms / total:>8.0%}")
+    return "\n".join(lines) + "\n"

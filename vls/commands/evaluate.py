@@ -1,0 +1,90 @@
+"""``vls eval``: a suite of tasks × perturbations × methods × policies as independent episode jobs."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from vls.cli import add_common
+
+logger = logging.getLogger(__name__)
+
+HELP = "evaluate a suite of tasks x perturbations x methods (local pool or Ray)"
+DESCRIPTION = """\
+Run every cell of a suite file (tasks with their instructions × perturbations × methods ×
+policies, `episodes` per cell) as independent episode jobs and write results.json (one row per
+cell: success rate with a Wilson 95% interval, mean steps, median chunk latency), results.md,
+results.png (bar chart) and cells/<cell>/summary.json. Episode i of every cell uses seed
+`seed + i` from the suite, so all methods meet the same scenes and either backend gives the
+same results. Finished episodes are stored one JSON each under DIR/episodes/: run the same
+command again after an interruption and only the missing episodes run. A crashed episode is
+recorded with its error (a failure) and the sweep goes on. --set applies to every episode's run
+config (e.g. --set steering.num_steps=5); --seed is ignored in favour of the suite's `seed`.
+
+examples:
+  vls eval --suite configs/suites/quick.yaml --out outputs/eval_quick
+  vls eval --suite configs/suites/readme.yaml --backend ray --workers 2 --out outputs/readme
+  vls eval --suite my.yaml --backend ray --address ray://head:10001 --out outputs/big
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--suite", required=True, metavar="FILE",
+                        help="suite YAML (a path, or a bundled name such as suites/quick.yaml)")
+    parser.add_argument("--backend", choices=["local", "ray"], default="local",
+                        help="local process pool (default) or Ray")
+    parser.add_argument("--address", default=None, metavar="ADDR",
+                        help="address of a running Ray cluster (default: start a local one)")
+    parser.add_argument("--workers", type=int, default=None,
+                        help="parallel episodes (default: CPU cores; 0 = in this process, local only)")
+    parser.add_argument("--retry-errors", action="store_true",
+                        help="when resuming, run the episodes that crashed last time again")
+    parser.add_argument("--episodes", type=int, default=None,
+                        help="override the suite's episodes per cell")
+    add_common(parser, out="outputs/eval")
+
+
+def _suite_path(text: str) -> Path:
+    path = Path(text)
+    if path.exists():
+        return path
+    from vls.resources import config_path
+
+    try:
+        return config_path(text)
+    except FileNotFoundError:
+        raise FileNotFoundError(f"suite file {text} does not exist (nor as a bundled configs/{text})") from None
+
+
+def run(args: argparse.Namespace) -> int:
+    from vls.evaluation import load_suite, make_backend, run_suite
+    from vls.evaluation.report import format_table
+
+    suite = load_suite(_suite_path(args.suite), args.overrides)
+    if args.episodes is not None:
+        if args.episodes < 1:
+            raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
+        suite.episodes = args.episodes
+    backend = make_backend(args.backend, args.workers, args.address)
+    if args.backend == "ray":
+        from vls.evaluation.backends import require_ray
+
+        try:
+            require_ray()
+        except RuntimeError as exc:
+            print(f"vls eval: error: {exc}")
+            return 2
+    logger.info("suite %s: %d cells × %d episodes = %d episodes on %s (%s workers)",
+                args.suite, suite.num_cells, suite.episodes, suite.num_episodes, args.backend,
+                getattr(backend, "workers", "?"))
+    out = run_suite(suite, args.out, backend, retry_errors=args.retry_errors)
+    print(format_table(out["rows"]))
+    ran, wall = out["ran"], out["wall_s"]
+    rate = f", {60 * ran / wall:.1f} episodes/min" if ran and wall > 0 else ""
+    print(f"\n{ran} episode(s) run in {wall:.0f} s{rate}; {out['reused']} reused from an earlier run")
+    errors = sum(r["errors"] for r in out["rows"])
+    if errors:
+        print(f"{errors} episode(s) crashed; their errors are in {args.out}/episodes/*/*.json")
+    print(f"results: {Path(args.out) / 'results.md'} (also results.json, results.png, cells/)")
+    return 0

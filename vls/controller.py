@@ -1,0 +1,344 @@
+"""Closed-loop execution control (VLS paper, Sec. 4.3): adaptive λ and stage switching.
+
+After every executed chunk the runner reports the chunk's reward under the current stage's
+program (the final-denoising-step reward of the chosen particle, ``SteeringResult.reward``) and
+the gripper state; the controller returns the λ and the stage for the next chunk.
+
+Normalized stage reward (progress). Reward programs return values ``≤ 0`` that approach 0 as
+the stage succeeds. With ``R_base`` the reward of the first chunk of the stage (Eq. 8's
+``R_s^base``) and ``R_t`` the current one::
+
+    ρ_t = clip(1 - R_t / R_base, 0, 1)          (R_base < 0)
+
+so ``ρ = 0`` at the start of a stage (or when it got worse) and ``ρ → 1`` as ``R_t → 0``. When
+``R_base ≥ -1e-9`` the stage started already satisfied and ``ρ = 1``.
+
+Adaptive guidance (Eq. 8 with Table 2's slope and offset)::
+
+    λ_t = λ_max · sigmoid(slope · (offset - ρ_t))
+
+Eq. 8 as printed, ``λ_max · sigmoid(1 - R_t / R_base) = λ_max · sigmoid(ρ_t)``, would *grow*
+towards completion and only span ``[0.5, 0.73] · λ_max``, contradicting the text ("strong
+steering when coarse correction is needed, progressively yields to π* near stage completion").
+Table 2's slope 25 and offset 0.8 fix both: at ``ρ = 0`` λ is ``0.999999998 · λ_max``; it halves
+at ``ρ = offset = 0.8`` -- exactly the upper switching threshold, where the VLM is asked whether
+the stage is done -- and falls to ``0.0067 · λ_max`` at ``ρ = 1``. It is monotone decreasing in
+progress. The first chunk of a stage uses ``λ_max · sigmoid(slope · offset)``, i.e. full strength.
+
+Stage switching (Eq. 9 as a Schmitt trigger on ``ρ``, Appendix B.3): a latch that goes *high*
+when ``ρ > r_high`` and back *low* only when ``ρ < r_low``; each flip is a trigger
+(``"reward_high"``, ``"reward_low"``), and so is every change of the gripper between open and
+closed (``"gripper"``). On a trigger the ``stage_query`` callback (the VLM's stage-switch prompt)
+answers advance / maintain / reinforce and whether guidance stays on; at most
+``max_vlm_queries`` are asked per episode. Without a callback, after the budget is spent, or
+when the callback raises, Eq. 9 decides by itself: ``reward_high`` and "gripper closed" advance,
+``reward_low`` reinforces, "gripper opened" maintains. ``switching="single"`` (the ablation) uses
+one threshold: every crossing of ``single_threshold`` in either direction is a trigger.
+
+Decisions: *advance* moves to the next stage (past the last one the episode's stages are done:
+``stage = 0``, guidance off), re-baselines ``R_base`` on the next chunk and resets the latch;
+*reinforce* stays (or returns to the stage the decision names), re-baselines and resets the
+latch so λ is strong again; *maintain* keeps everything. ``guidance_on = False`` makes λ = 0.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Callable
+from dataclasses import asdict, dataclass
+from typing import Any, Literal
+
+logger = logging.getLogger(__name__)
+
+Switching = Literal["schmitt", "single"]
+TRIGGERS = ("reward_high", "reward_low", "gripper")
+ACTIONS = ("advance", "maintain", "reinforce")
+
+
+@dataclass
+class ControllerConfig:
+    """Options of ``StageController`` (Table 2 rows in ``configs/steering/*.yaml``).
+
+    adaptive: Eq. 8 on; off = λ_max on every chunk (the ``vls-fixed-lambda`` ablation).
+    slope, offset: of Eq. 8 as written in the module docstring (Table 2: 25, 0.8).
+    switching: "schmitt" (Eq. 9 with hysteresis) or "single" (``vls-single-threshold``).
+    r_high, r_low: Schmitt thresholds on the normalized reward (Table 2: 0.8 / 0.6).
+    single_threshold: the one threshold of "single" mode; ``None`` = ``r_high``.
+    gripper_trigger: treat gripper open/close changes as triggers.
+    gripper_threshold: gripper value at or above which it counts as open (observation opening
+        0 closed .. 1 open, or the commanded 1 open / 0 closed).
+    max_vlm_queries: stage queries per episode (the paper: 10).
+    fallback: what decides a trigger when the VLM cannot be asked: "eq9" (see module docstring)
+        or "maintain" (nothing changes).
+    """
+
+    adaptive: bool = True
+    slope: float = 25.0
+    offset: float = 0.8
+    switching: Switching = "schmitt"
+    r_high: float = 0.8
+    r_low: float = 0.6
+    single_threshold: float | None = None
+    gripper_trigger: bool = True
+    gripper_threshold: float = 0.5
+    max_vlm_queries: int = 10
+    fallback: Literal["eq9", "maintain"] = "eq9"
+
+    def __post_init__(self) -> None:
+        if self.slope <= 0:
+            raise ValueError(f"controller.slope must be > 0, got {self.slope}")
+        if self.switching not in ("schmitt", "single"):
+            raise ValueError(
+                f"controller.switching must be 'schmitt' or 'single', got {self.switching!r}")
+        if not 0.0 <= self.r_low <= self.r_high <= 1.0:
+            raise ValueError(f"controller thresholds need 0 <= r_low <= r_high <= 1, got "
+                             f"r_low={self.r_low}, r_high={self.r_high}")
+        if self.single_threshold is not None and not 0.0 <= self.single_threshold <= 1.0:
+            raise ValueError(
+                f"controller.single_threshold must be in [0, 1], got {self.single_threshold}")
+        if self.max_vlm_queries < 0:
+            raise ValueError(
+                f"controller.max_vlm_queries must be >= 0, got {self.max_vlm_queries}")
+        if self.fallback not in ("eq9", "maintain"):
+            raise ValueError(
+                f"controller.fallback must be 'eq9' or 'maintain', got {self.fallback!r}")
+
+
+def normalized_progress(reward: float, base: float) -> float:
+    """``ρ = clip(1 - reward / base, 0, 1)`` for ``base < 0``; 1 when ``base ≥ -1e-9``."""
+    if base >= -1e-9:
+        return 1.0
+    return min(max(1.0 - reward / base, 0.0), 1.0)
+
+
+def adaptive_lambda(progress: float, lambda_max: float, slope: float, offset: float) -> float:
+    """Eq. 8 as used here: ``λ_max · sigmoid(slope · (offset - ρ))``; decreasing in ``ρ``."""
+    z = slope * (offset - progress)
+    return lambda_max / (1.0 + math.exp(-z)) if z >= 0 else lambda_max * math.exp(z) / (1.0 + math.exp(z))
+
+
+@dataclass
+class StageQuery:
+    """What the controller hands the ``stage_query`` callback on a trigger.
+
+    trigger: "reward_high", "reward_low" or "gripper" (as ``rewards.vlm.StageRequest.trigger``).
+    reason: the trigger in words, as the paper's prompt phrases it ("gripper closed", "reward
+        rose above 80%", ...).
+    current_stage: 1..S; num_stages: S; chunk_index: chunks observed so far (0-based).
+    reward, normalized_reward: the chunk's stage reward and ρ (None when unavailable).
+    gripper_closed: gripper state after the trigger, None if unknown.
+    queries_used: stage queries asked before this one.
+    """
+
+    trigger: str
+    reason: str
+    current_stage: int
+    num_stages: int
+    chunk_index: int
+    reward: float | None
+    normalized_reward: float | None
+    gripper_closed: bool | None
+    queries_used: int
+
+
+@dataclass
+class StageDecision:
+    """A stage decision: ``action`` advance|maintain|reinforce, ``guidance_on``, optionally the
+    ``stage`` (1..S) the next chunk works on, ``done`` (every stage complete), ``evidence``."""
+
+    action: str
+    guidance_on: bool = True
+    stage: int | None = None
+    done: bool = False
+    evidence: str = ""
+
+    def __post_init__(self) -> None:
+        if self.action not in ACTIONS:
+            raise ValueError(f"StageDecision.action {self.action!r} is not one of {ACTIONS}")
+
+
+def as_decision(answer: Any) -> StageDecision:
+    """Accept a ``StageDecision`` of this module or of ``rewards.vlm``, or a dict with the same
+    keys (``action``, ``guidance_on``, optional ``stage``, ``done``, ``evidence``)."""
+    if isinstance(answer, StageDecision):
+        return answer
+    get = answer.get if isinstance(answer, dict) else (lambda k, d=None: getattr(answer, k, d))
+    action = get("action")
+    if action is None:
+        raise ValueError(f"stage decision {answer!r} has no 'action'")
+    stage = get("stage")
+    return StageDecision(
+        action=str(action), guidance_on=bool(get("guidance_on", True)),
+        stage=None if stage is None else int(stage), done=bool(get("done", False)),
+        evidence=str(get("evidence", "") or ""),
+    )
+
+
+StageQueryFn = Callable[[StageQuery], Any]
+
+
+class StageController:
+    """Per-episode state of Eq. 8 / Eq. 9. Use::
+
+        ctrl = StageController(cfg, num_stages=prog.num_stages, lambda_max=steer_cfg.lambda_max,
+                               stage_query=ask_vlm)        # ask_vlm(StageQuery) -> decision
+        while running:
+            res = steer(..., lam=ctrl.lam, ...)            # reward of stage ctrl.stage
+            execute(res.chunk)
+            ctrl.observe(res.reward, gripper=obs["gripper"][0])
+
+    ``stage`` is 1..S while working and 0 once every stage is done; ``lam`` is 0 when guidance
+    is off. ``trace`` holds one JSON-ready dict per observed chunk.
+    """
+
+    def __init__(
+        self, cfg: ControllerConfig, num_stages: int, *, lambda_max: float,
+        stage_query: StageQueryFn | None = None,
+    ) -> None:
+        if num_stages < 1:
+            raise ValueError(f"num_stages must be >= 1, got {num_stages}")
+        if lambda_max < 0:
+            raise ValueError(f"lambda_max must be >= 0, got {lambda_max}")
+        self.cfg, self.num_stages, self.lambda_max = cfg, num_stages, float(lambda_max)
+        self.stage_query = stage_query
+        self.stage = 1
+        self.guidance_on = True
+        self.queries_used = 0
+        self.trace: list[dict] = []
+        self._base: float | None = None
+        self._latch = False  # Schmitt output (high) / single-threshold side (above)
+        self._gripper_closed: bool | None = None
+        self._progress: float | None = None
+        self._chunks = 0
+
+    # -- what the next chunk uses ---------------------------------------------------------------
+    @property
+    def done(self) -> bool:
+        return self.stage == 0
+
+    @property
+    def progress(self) -> float | None:
+        """ρ of the last observed chunk in this stage (None right after a switch)."""
+        return self._progress
+
+    @property
+    def lam(self) -> float:
+        """λ for the next chunk: 0 when guidance is off or all stages are done; λ_max when not
+        adaptive; Eq. 8 of the last progress otherwise (full strength at a stage's start)."""
+        if not self.guidance_on or self.done:
+            return 0.0
+        if not self.cfg.adaptive:
+            return self.lambda_max
+        rho = 0.0 if self._progress is None else self._progress
+        return adaptive_lambda(rho, self.lambda_max, self.cfg.slope, self.cfg.offset)
+
+    # -- feedback after a chunk -----------------------------------------------------------------
+    def observe(self, reward: float | None, gripper: float | None = None) -> StageDecision | None:
+        """Report the executed chunk's stage reward (None/NaN if unavailable) and gripper value.
+
+        Returns the decision taken when a trigger fired, else None.
+        """
+        lam_used, stage_before = self.lam, self.stage
+        reward = None if reward is None or not math.isfinite(float(reward)) else float(reward)
+        triggers: list[tuple[str, str]] = []
+        if gripper is not None and self.cfg.gripper_trigger:
+            closed = float(gripper) < self.cfg.gripper_threshold
+            if self._gripper_closed is not None and closed != self._gripper_closed:
+                triggers.append(("gripper", "gripper closed" if closed else "gripper opened"))
+            self._gripper_closed = closed
+        if reward is not None and not self.done:
+            if self._base is None:
+                self._base = reward
+            self._progress = normalized_progress(reward, self._base)
+            crossing = self._threshold_trigger(self._progress)
+            if crossing is not None:
+                triggers.append(crossing)
+        rho_observed = self._progress if reward is not None else None
+        decision, source = None, None
+        if triggers and not self.done:
+            trigger, reason = triggers[0]  # a gripper event outranks a reward crossing
+            decision, source = self._decide(trigger, reason, reward)
+            self._apply(decision)
+        self.trace.append({
+            "chunk": self._chunks, "stage": stage_before, "reward": reward,
+            "progress": rho_observed,
+            "lambda": lam_used, "triggers": [r for _, r in triggers],
+            "decision": None if decision is None else asdict(decision), "decided_by": source,
+            "next_stage": self.stage, "guidance_on": self.guidance_on,
+            "queries_used": self.queries_used,
+        })
+        self._chunks += 1
+        return decision
+
+    def _threshold_trigger(self, rho: float) -> tuple[str, str] | None:
+        cfg = self.cfg
+        if cfg.switching == "schmitt":
+            if not self._latch and rho > cfg.r_high:
+                self._latch = True
+                return "reward_high", f"reward rose above {cfg.r_high:.0%}"
+            if self._latch and rho < cfg.r_low:
+                self._latch = False
+                return "reward_low", f"reward dropped below {cfg.r_low:.0%}"
+            return None
+        theta = cfg.r_high if cfg.single_threshold is None else cfg.single_threshold
+        above = rho > theta
+        if above != self._latch:
+            self._latch = above
+            if above:
+                return "reward_high", f"reward rose above {theta:.0%}"
+            return "reward_low", f"reward dropped below {theta:.0%}"
+        return None
+
+    def _decide(self, trigger: str, reason: str, reward: float | None):
+        if self.stage_query is not None and self.queries_used < self.cfg.max_vlm_queries:
+            query = StageQuery(
+                trigger=trigger, reason=reason, current_stage=self.stage,
+                num_stages=self.num_stages, chunk_index=self._chunks, reward=reward,
+                normalized_reward=self._progress, gripper_closed=self._gripper_closed,
+                queries_used=self.queries_used,
+            )
+            self.queries_used += 1
+            try:
+                return as_decision(self.stage_query(query)), "vlm"
+            except Exception as exc:  # a failing VLM must not end the episode
+                logger.warning("stage query failed (%s: %s); deciding by Eq. 9",
+                               type(exc).__name__, exc)
+        elif self.stage_query is not None:
+            logger.info("stage-query budget of %d spent; deciding %r by Eq. 9",
+                        self.cfg.max_vlm_queries, reason)
+        return self._fallback(trigger, reason), "fallback"
+
+    def _fallback(self, trigger: str, reason: str) -> StageDecision:
+        if self.cfg.fallback == "maintain":
+            return StageDecision("maintain", guidance_on=self.guidance_on)
+        if trigger == "reward_high" or reason == "gripper closed":
+            return StageDecision("advance", guidance_on=True, evidence=f"Eq. 9: {reason}")
+        if trigger == "reward_low":
+            return StageDecision("reinforce", guidance_on=True, evidence=f"Eq. 9: {reason}")
+        return StageDecision("maintain", guidance_on=self.guidance_on, evidence=f"Eq. 9: {reason}")
+
+    def _apply(self, d: StageDecision) -> None:
+        if d.done:
+            self._switch(0)
+            return
+        if d.action == "advance":
+            target = d.stage if d.stage is not None and d.stage != self.stage else self.stage + 1
+            self._switch(0 if target > self.num_stages else target)
+        elif d.action == "reinforce":
+            if d.stage is not None and 1 <= d.stage <= self.num_stages:
+                self.stage = d.stage
+            self._rebase()
+        elif d.stage is not None and d.stage != self.stage and 1 <= d.stage <= self.num_stages:
+            self._switch(d.stage)  # "maintain" naming another stage still moves there
+        if self.stage != 0:
+            self.guidance_on = bool(d.guidance_on)
+
+    def _switch(self, stage: int) -> None:
+        self.stage = stage
+        self._rebase()
+        if stage == 0:
+            self.guidance_on = False
+
+    def _rebase(self) -> None:
+        self._base, self._progress, self._latch = None, None, False

@@ -1,0 +1,125 @@
+"""What the diffusion and the flow policy share: normalizer, observation encoder, U-Net.
+
+``ChunkPolicy`` is an ``nn.Module`` that implements ``vls.policies.base.DenoisingPolicy``
+except for the kind-specific parts (``model_output``'s time handling, the training loss and the
+default sampler), which ``DiffusionPolicy`` and ``FlowPolicy`` add. ``make_policy(cfg)`` builds
+either from a ``PolicyConfig``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+import torch
+from torch import Tensor, nn
+
+from vls.policies.config import OBS_KEYS, PROPRIO_KEYS, PolicyConfig
+from vls.policies.normalizer import Normalizer
+from vls.policies.obs_encoder import ObsEncoder
+from vls.policies.unet import TemporalUNet
+
+
+def _as_tensor(value, device: torch.device) -> Tensor:
+    if isinstance(value, Tensor):
+        return value.to(device=device, dtype=torch.float32)
+    return torch.as_tensor(np.asarray(value, dtype=np.float32), device=device)
+
+
+class ChunkPolicy(nn.Module):
+    """Shared body of the base policies. Subclasses set ``kind`` and ``schedule``.
+
+    Shapes: observations as in ``PolicyConfig.obs_shapes()`` (optionally with a leading batch
+    axis), chunks ``(B, T, D)`` with ``T = horizon``, ``D = action_dim``.
+    """
+
+    kind: str
+
+    def __init__(self, cfg: PolicyConfig) -> None:
+        super().__init__()
+        self.cfg = cfg
+        self.horizon = cfg.horizon
+        self.action_dim = cfg.action_dim
+        self.n_action_steps = cfg.n_action_steps
+        self.normalizer = Normalizer(cfg)
+        self.obs_encoder = ObsEncoder(cfg.proprio_dim, cfg.num_kinds, cfg.obs_hidden, cfg.cond_dim)
+        self.net = TemporalUNet(
+            cfg.action_dim, cfg.cond_dim, tuple(cfg.down_dims), cfg.kernel_size, cfg.n_groups,
+            cfg.time_embed_dim,
+        )
+
+    @property
+    def device(self) -> torch.device:
+        return self.normalizer.action_low.device
+
+    # -- observations -------------------------------------------------------------------------
+    def check_obs(self, obs: Mapping) -> None:
+        """Raise ``ValueError`` naming the key whose shape does not match this policy's config."""
+        expected = self.cfg.obs_shapes()
+        missing = [k for k in OBS_KEYS if k not in obs]
+        if missing:
+            raise ValueError(f"observation lacks {missing}; the policy needs {list(OBS_KEYS)}")
+        for key, shape in expected.items():
+            got = tuple(np.shape(obs[key]))
+            if got[-len(shape):] != shape:
+                raise ValueError(
+                    f"observation {key!r} has shape {got} but the policy was trained on {shape} "
+                    "(per sample); use a checkpoint trained for this task's observation layout"
+                )
+
+    def encode(self, obs: Mapping) -> Tensor:
+        """Observation dict (numpy or tensors; unbatched or ``(B, ...)``) -> ``cond (B, C)``
+        (``B = 1`` when unbatched)."""
+        self.check_obs(obs)
+        dev = self.device
+        t = {k: _as_tensor(obs[k], dev) for k in OBS_KEYS}
+        if t["objects"].dim() == 2:
+            t = {k: v.unsqueeze(0) for k, v in t.items()}
+        proprio = torch.cat([t[k] for k in PROPRIO_KEYS], dim=-1)
+        p, xyz, rel = self.normalizer.normalize_obs(proprio, t["objects"])
+        kinds = t["objects"][..., 3].round().long()
+        return self.obs_encoder(p, xyz, rel, kinds, t["object_mask"])
+
+    # -- actions ------------------------------------------------------------------------------
+    def normalize(self, actions: Tensor) -> Tensor:
+        """Environment actions ``(B, T, D)`` -> normalized chunk ``(B, T, D)``."""
+        return self.normalizer.normalize_action(actions)
+
+    def unnormalize(self, x: Tensor) -> Tensor:
+        """Normalized chunk ``(B, T, D)`` -> environment actions ``(B, T, D)``, differentiable."""
+        return self.normalizer.unnormalize_action(x)
+
+    # -- network ------------------------------------------------------------------------------
+    def network_time(self, time: int | float | Tensor, batch: int) -> Tensor:
+        """Denoising time as the U-Net's ``(B,)`` float input (kind-specific scaling)."""
+        raise NotImplementedError
+
+    def model_output(self, x: Tensor, time: int | float | Tensor, cond: Tensor) -> Tensor:
+        """``x (B, T, D)`` at diffusion step ``k`` / flow time ``t`` (scalar or ``(B,)``),
+        ``cond (1 or B, C)`` -> ε (diffusion) or velocity (flow), ``(B, T, D)``."""
+        return self.net(x, self.network_time(time, x.shape[0]).to(x.device), cond)
+
+    def loss(self, actions_n: Tensor, cond: Tensor, generator: torch.Generator | None = None) -> Tensor:
+        """Training loss (scalar) on normalized chunks ``(B, T, D)`` with ``cond (B, C)``."""
+        raise NotImplementedError
+
+    # -- sampling -----------------------------------------------------------------------------
+    def sample(
+        self, obs: Mapping, num_samples: int = 1, num_steps: int | None = None,
+        generator: torch.Generator | None = None, noise: Tensor | None = None,
+    ) -> Tensor:
+        """Unsteered action chunks ``(B, T, D)`` in environment units (see ``vls.policies.sampling``)."""
+        from vls.policies.sampling import sample_chunk
+
+        return sample_chunk(self, obs, num_samples, num_steps, generator=generator, noise=noise)
+
+
+def make_policy(cfg: PolicyConfig, device: str | torch.device = "cpu") -> ChunkPolicy:
+    """``PolicyConfig`` -> an untrained ``DiffusionPolicy`` or ``FlowPolicy`` on ``device``."""
+    from vls.policies.diffusion import DiffusionPolicy
+    from vls.policies.flow import FlowPolicy
+
+    classes = {"diffusion": DiffusionPolicy, "flow": FlowPolicy}
+    if cfg.kind not in classes:
+        raise ValueError(f"unknown policy kind {cfg.kind!r}; choose from {sorted(classes)}")
+    return classes[cfg.kind](cfg).to(device)

@@ -1,0 +1,161 @@
+"""``SteeringConfig``: every switch of the steering sampler (VLS paper, Sec. 4.2 and Table 2).
+
+Defaults are the project's; ``configs/steering/*.yaml`` hold the paper's Table 2 rows and
+``vls.steering.methods`` turns the ablations and baselines into configs.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+ScoreOn = Literal["noisy", "x0"]
+Kernel = Literal["paper", "median"]
+Resampler = Literal["multinomial", "systematic"]
+Trigger = Literal["ess", "interval"]
+Potential = Literal["difference", "immediate"]
+Select = Literal["best", "sample"]
+
+
+@dataclass
+class SteeringConfig:
+    """Options of ``vls.steering.steer``.
+
+    batch_size: B particles denoised together (Table 2: 20, real world 10).
+    num_steps: denoising steps per chunk (DDIM steps for diffusion, Euler steps for flow).
+    guidance: inject the reward gradient (Eq. 2 / Eq. 3); off for ``vls-no-grad`` / best-of-n.
+    lambda_max: guidance scale used when ``steer`` gets no ``lam`` (the controller passes λ_t).
+    score_on: where the reward is scored for its gradient and for the FK potentials:
+        "noisy" = on the current noisy chunk (the paper), "x0" = on the clean-action estimate
+        x̂0 / x̂1 of that step (LangSteer, FK steering), with the gradient taken through the
+        network (one backward pass through the policy per step).
+    guidance_clip: bound on the guidance correction, as its root-mean-square per action element
+        in model-output units (ε or v); ``None`` = unbounded. The correction keeps its direction.
+    rbf: repulsion between particles (Eq. 6) during the first ``rbf_early_fraction`` of steps.
+    rbf_coef: its scale, used in place of λ in Eq. 2 / Eq. 3 (Table 2: 20).
+    rbf_kernel: "paper" = inverse distance 1 / (‖a_i - a_j‖ + ε) (Eq. 6); "median" = Gaussian RBF
+        exp(-‖a_i - a_j‖² / h) with the median heuristic h = med² / log(B + 1) (Particle Guidance).
+    rbf_eps: ε of Eq. 6.
+    mcmc_steps: M inner updates per denoising step, re-noising to the same level between them;
+        ``None`` = the paper's choice by policy kind (4 diffusion, 1 flow). 1 = no MCMC.
+    fk: Feynman–Kac resampling of the particles with potentials exp(R / fk_tau).
+    fk_tau: temperature τ of the potentials (the paper: 1).
+    fk_potential: "difference" = incremental potentials exp((R_k - R_prev) / τ), whose product
+        over a particle's history telescopes to exp(R(final) / τ), so the weighted particles
+        target p(a) exp(R(a) / τ); "immediate" = exp(R_k / τ) at every step (the paper's Eq. 7
+        read literally; over-tilts when accumulated). Either way log-weights accumulate over
+        steps that do not resample and reset to zero after a resample.
+    resample: "multinomial" (the paper) or "systematic" (lower variance).
+    resample_trigger: "ess" = when ESS < ess_threshold · B; "interval" = every
+        ``resample_interval`` steps.
+    flow_noise: share of re-drawn noise per flow step (``FlowSchedule.step(noise=...)``); FK
+        needs it > 0 for flow policies unless mcmc_steps > 1, or resampled copies stay identical.
+    eta: DDIM stochasticity for diffusion (0 deterministic, 1 DDPM-like); the same rule applies.
+    clip_x0: bound on the diffusion clean-action estimate at every step (normalized units).
+    clip_output: clamp of the final normalized chunk before ``unnormalize`` (as the plain sampler).
+    select: "best" = the particle with the highest final reward; "sample" = one drawn by the final
+        FK weights (or by exp(R / fk_tau) when FK is off).
+    """
+
+    batch_size: int = 20
+    num_steps: int = 10
+    guidance: bool = True
+    lambda_max: float = 100.0
+    score_on: ScoreOn = "noisy"
+    guidance_clip: float | None = None
+    rbf: bool = True
+    rbf_coef: float = 20.0
+    rbf_early_fraction: float = 0.3
+    rbf_kernel: Kernel = "paper"
+    rbf_eps: float = 1e-3
+    mcmc_steps: int | None = None
+    fk: bool = True
+    fk_tau: float = 1.0
+    fk_potential: Potential = "difference"
+    resample: Resampler = "multinomial"
+    resample_trigger: Trigger = "ess"
+    ess_threshold: float = 0.5
+    resample_interval: int = 1
+    flow_noise: float = 0.5
+    eta: float = 1.0
+    clip_x0: float | None = 1.0
+    clip_output: float | None = 1.0
+    select: Select = "best"
+
+    def __post_init__(self) -> None:
+        if self.batch_size < 1:
+            raise ValueError(f"steering.batch_size must be >= 1, got {self.batch_size}")
+        if self.num_steps < 1:
+            raise ValueError(f"steering.num_steps must be >= 1, got {self.num_steps}")
+        if self.lambda_max < 0:
+            raise ValueError(f"steering.lambda_max must be >= 0, got {self.lambda_max}")
+        _choice("score_on", self.score_on, ScoreOn)
+        _choice("rbf_kernel", self.rbf_kernel, Kernel)
+        _choice("fk_potential", self.fk_potential, Potential)
+        _choice("resample", self.resample, Resampler)
+        _choice("resample_trigger", self.resample_trigger, Trigger)
+        _choice("select", self.select, Select)
+        for name in ("guidance_clip", "clip_x0", "clip_output"):
+            value = getattr(self, name)
+            if value is not None and value <= 0:
+                raise ValueError(f"steering.{name} must be > 0 or null, got {value}")
+        if self.rbf_coef < 0:
+            raise ValueError(f"steering.rbf_coef must be >= 0, got {self.rbf_coef}")
+        if not 0.0 <= self.rbf_early_fraction <= 1.0:
+            raise ValueError(
+                f"steering.rbf_early_fraction must be in [0, 1], got {self.rbf_early_fraction}"
+            )
+        if self.rbf_eps <= 0:
+            raise ValueError(f"steering.rbf_eps must be > 0, got {self.rbf_eps}")
+        if self.mcmc_steps is not None and self.mcmc_steps < 1:
+            raise ValueError(
+                f"steering.mcmc_steps must be >= 1 (1 = no MCMC) or null (paper default by "
+                f"policy kind), got {self.mcmc_steps}"
+            )
+        if self.fk_tau <= 0:
+            raise ValueError(f"steering.fk_tau must be > 0, got {self.fk_tau}")
+        if not 0.0 <= self.ess_threshold <= 1.0:
+            raise ValueError(f"steering.ess_threshold must be in [0, 1], got {self.ess_threshold}")
+        if self.resample_interval < 1:
+            raise ValueError(
+                f"steering.resample_interval must be >= 1, got {self.resample_interval}"
+            )
+        if not 0.0 <= self.flow_noise <= 1.0:
+            raise ValueError(f"steering.flow_noise must be in [0, 1], got {self.flow_noise}")
+        if not 0.0 <= self.eta <= 1.0:
+            raise ValueError(f"steering.eta must be in [0, 1], got {self.eta}")
+
+    def inner_steps(self, kind: str) -> int:
+        """M for a policy of ``kind``: ``mcmc_steps`` or the paper's 4 (diffusion) / 1 (flow)."""
+        if self.mcmc_steps is not None:
+            return self.mcmc_steps
+        return 4 if kind == "diffusion" else 1
+
+    def check_for(self, kind: str) -> None:
+        """Raise ``ValueError`` when this config cannot drive a policy of ``kind``.
+
+        FK resampling duplicates particles; a deterministic sampler would then move the copies
+        identically forever, so some noise must enter after a resample.
+        """
+        if kind not in ("diffusion", "flow"):
+            raise ValueError(f"unknown policy kind {kind!r}; expected 'diffusion' or 'flow'")
+        if not self.fk or self.batch_size == 1 or self.inner_steps(kind) > 1:
+            return
+        if kind == "flow" and self.flow_noise == 0:
+            raise ValueError(
+                "FK resampling with the deterministic flow sampler (flow_noise=0, mcmc_steps=1) "
+                "would collapse resampled copies into one: set steering.flow_noise>0 (e.g. 0.5), "
+                "steering.mcmc_steps>1, or steering.fk=false"
+            )
+        if kind == "diffusion" and self.eta == 0:
+            raise ValueError(
+                "FK resampling with deterministic DDIM (eta=0, mcmc_steps=1) would collapse "
+                "resampled copies into one: set steering.eta>0 (e.g. 1.0), steering.mcmc_steps>1, "
+                "or steering.fk=false"
+            )
+
+
+def _choice(name: str, value: str, literal) -> None:
+    options = literal.__args__
+    if value not in options:
+        raise ValueError(f"steering.{name} must be one of {list(options)}, got {value!r}")

@@ -1,0 +1,106 @@
+"""Method names -> (SteeringConfig, ControllerConfig): the full method, ablations and baselines.
+
+``resolve_method(name, steering_cfg, controller_cfg)`` starts from the user's resolved configs
+(preset + ``--set``) and switches off what the method removes; everything else is kept, so an
+ablation differs from ``vls`` in exactly one component. Plug-ins add names with
+``@register_method("name")``.
+
+| name | what changes |
+|---|---|
+| ``base`` | frozen policy alone: B = 1, no guidance, FK, RBF or MCMC, no stage queries |
+| ``vls`` | nothing: the full method |
+| ``vls-no-grad`` | no gradient guidance (FK, RBF, MCMC kept) |
+| ``vls-no-fk`` | no Feynman–Kac resampling |
+| ``vls-no-rbf`` | no repulsion |
+| ``vls-no-mcmc`` | one update per denoising step (M = 1) |
+| ``vls-fixed-lambda`` | λ = λ_max on every chunk (no Eq. 8) |
+| ``vls-single-threshold`` | one switching threshold instead of the Schmitt trigger |
+| ``best-of-n`` | B samples of the frozen policy, the best by the same reward: no guidance, FK, RBF, MCMC |
+| ``itps`` | gradient guidance (with MCMC, ITPS's stochastic sampling) at a fixed λ, no FK, no RBF |
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import replace
+
+from vls.controller import ControllerConfig
+from vls.steering.config import SteeringConfig
+
+MethodFn = Callable[[SteeringConfig, ControllerConfig], tuple[SteeringConfig, ControllerConfig]]
+METHODS: dict[str, MethodFn] = {}
+
+
+def register_method(name: str) -> Callable[[MethodFn], MethodFn]:
+    """Decorator adding ``fn(steering_cfg, controller_cfg) -> (steering_cfg, controller_cfg)``."""
+
+    def add(fn: MethodFn) -> MethodFn:
+        if name in METHODS:
+            raise ValueError(f"method {name!r} is already registered")
+        METHODS[name] = fn
+        return fn
+
+    return add
+
+
+def resolve_method(
+    name: str, steering_cfg: SteeringConfig | None = None,
+    controller_cfg: ControllerConfig | None = None,
+) -> tuple[SteeringConfig, ControllerConfig]:
+    """Configs for method ``name`` built from the given (or default) configs."""
+    if name not in METHODS:
+        raise ValueError(f"unknown method {name!r}; choose from {sorted(METHODS)}")
+    s = SteeringConfig() if steering_cfg is None else steering_cfg
+    c = ControllerConfig() if controller_cfg is None else controller_cfg
+    return METHODS[name](s, c)
+
+
+@register_method("base")
+def _base(s, c):
+    return (replace(s, batch_size=1, guidance=False, fk=False, rbf=False, mcmc_steps=1),
+            replace(c, max_vlm_queries=0))
+
+
+@register_method("vls")
+def _vls(s, c):
+    return s, c
+
+
+@register_method("vls-no-grad")
+def _no_grad(s, c):
+    return replace(s, guidance=False), c
+
+
+@register_method("vls-no-fk")
+def _no_fk(s, c):
+    return replace(s, fk=False), c
+
+
+@register_method("vls-no-rbf")
+def _no_rbf(s, c):
+    return replace(s, rbf=False), c
+
+
+@register_method("vls-no-mcmc")
+def _no_mcmc(s, c):
+    return replace(s, mcmc_steps=1), c
+
+
+@register_method("vls-fixed-lambda")
+def _fixed_lambda(s, c):
+    return s, replace(c, adaptive=False)
+
+
+@register_method("vls-single-threshold")
+def _single_threshold(s, c):
+    return s, replace(c, switching="single")
+
+
+@register_method("best-of-n")
+def _best_of_n(s, c):
+    return replace(s, guidance=False, fk=False, rbf=False, mcmc_steps=1, select="best"), c
+
+
+@register_method("itps")
+def _itps(s, c):
+    return replace(s, guidance=True, fk=False, rbf=False), replace(c, adaptive=False)

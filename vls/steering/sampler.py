@@ -1,0 +1,316 @@
+"""The steering sampler: VLS Algorithm 1 around a frozen diffusion or flow-matching policy.
+
+Time conventions are those of ``vls.policies.schedulers``: diffusion walks integer steps
+``k = K..1`` to 0 (ε-prediction), flow walks ``t = 0 (noise) .. 1 (action)`` (velocity), so the
+flow guidance of Eq. 3 adds ``+λ∇R`` to the velocity. All particles move together as one
+``(B, T, D)`` tensor in the policy's normalized action space; randomness comes only from the
+explicit ``generator`` (same generator state, config and inputs on CPU ⇒ identical result).
+
+One chunk, top to bottom (each step is a small function in ``guidance``, ``repulsion``,
+``resampling``)::
+
+    x ~ N(0, I)                                   B proposals, (B, T, D)
+    for each denoising step (k -> k_next, or t -> t_next):
+        score     base ε / v at x, reward R(x) and ∇R            (guidance.score_particles)
+        resample  log_w += log G (FK potential); if ESS low: copy   (resampling)
+                  particles by weight, reset log_w
+        for m in 1..M (MCMC inner updates):
+            if m > 1: x = renoise(x_next, back to the level of x), score again
+            correction = λ·(Eq. 2 / 3 of ∇R), clipped + rbf_coef·(Eq. 2 / 3 of repulsion)
+                                                                  (early steps only)
+            x_next = scheduler step with base_out + correction
+        x = x_next
+    R_final = R(x); log_w += final potential; pick best (or sample by weight)
+
+Resampling happens at the start of a step, on the rewards already computed for the guidance of
+that step, so FK costs no extra reward evaluation; the stochastic step right after it lets
+copies diverge. The final clean chunk gets its potential folded into the returned weights.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import torch
+from torch import Tensor
+from torch.profiler import record_function
+
+from vls.policies.base import DenoisingPolicy
+from vls.steering.config import SteeringConfig
+from vls.steering.guidance import (
+    Scored,
+    clip_correction,
+    guidance_correction,
+    normalized_reward,
+    score_particles,
+)
+from vls.steering.repulsion import repulsion
+from vls.steering.resampling import (
+    effective_sample_size,
+    normalized_weights,
+    resample_indices,
+    should_resample,
+    update_log_weights,
+)
+
+logger = logging.getLogger(__name__)
+
+TRACE_KEYS = (
+    "time", "reward_mean", "reward_max", "ess", "lambda", "guidance_norm", "repulsion_norm",
+    "resampled",
+)
+
+
+@dataclass
+class SteeringResult:
+    """What one steered chunk produced.
+
+    chunk: ``(T, D)`` environment actions of the chosen particle (``particles[best_index]``).
+    particles: ``(B, T, D)`` environment actions of all final particles.
+    best_index: which particle was chosen.
+    rewards: ``(B,)`` final rewards of the particles (NaN where the reward was unusable).
+    weights: ``(B,)`` final normalized FK weights (uniform without FK).
+    traj: ``(B, T, 3)`` end-effector trajectories of the particles (adapter output), or None.
+    trace: per-denoising-step tensors ``(n_steps,)``: ``time`` (k or t), ``reward_mean``,
+        ``reward_max`` (NaN where not scored), ``ess``, ``lambda``, ``guidance_norm`` and
+        ``repulsion_norm`` (mean per-particle L2 norm of the correction, model-output units,
+        first inner update), ``resampled`` (bool); plus 0-dim ``guidance_disabled`` (bool) and
+        ``num_resamples``.
+    warnings: messages about a reward that was unusable for this chunk.
+    """
+
+    chunk: Tensor
+    particles: Tensor
+    best_index: int
+    rewards: Tensor
+    weights: Tensor
+    traj: Tensor | None
+    trace: dict[str, Tensor]
+    warnings: list[str] = field(default_factory=list)
+
+    @property
+    def reward(self) -> float:
+        """Final reward of the chosen particle (what the controller's Eq. 8/9 read)."""
+        return float(self.rewards[self.best_index])
+
+
+def time_grid(policy: DenoisingPolicy, num_steps: int) -> list[tuple[int | float, int | float]]:
+    """Pairs ``(time, time_next)``: diffusion ``(k, k_next)`` down to 0, flow ``(t, t_next)`` up to 1."""
+    if policy.kind == "diffusion":
+        ks = policy.schedule.timesteps(num_steps)
+        return list(zip(ks, ks[1:] + [0], strict=True))
+    ts = policy.schedule.times(num_steps)
+    return list(zip(ts[:-1], ts[1:], strict=True))
+
+
+def transition(
+    policy: DenoisingPolicy, x: Tensor, out: Tensor, time, time_next, cfg: SteeringConfig,
+    generator: torch.Generator,
+) -> Tensor:
+    """One scheduler step of ``x (B, T, D)`` with the (guided) model output ``out``."""
+    if policy.kind == "diffusion":
+        x_next, _ = policy.schedule.step(
+            x, out, time, time_next, eta=cfg.eta, clip=cfg.clip_x0, generator=generator,
+        )
+    else:
+        x_next, _ = policy.schedule.step(
+            x, out, time, time_next, noise=cfg.flow_noise, generator=generator,
+        )
+    return x_next
+
+
+def renoise(policy: DenoisingPolicy, x_next: Tensor, time_next, time, generator) -> Tensor:
+    """Back from ``time_next`` to the noisier ``time`` (between MCMC inner updates)."""
+    return policy.schedule.renoise(x_next, time_next, time, generator=generator)
+
+
+def _per_particle_norm(v: Tensor) -> Tensor:
+    return v.flatten(1).norm(dim=1).mean()
+
+
+def steer(
+    policy: DenoisingPolicy, cond: Tensor, reward_fn, adapter, cfg: SteeringConfig, *,
+    lam: float | None = None, generator: torch.Generator,
+) -> SteeringResult:
+    """Sample one steered action chunk from the frozen ``policy``.
+
+    cond: ``(1, C)`` from ``policy.encode(obs)``; its device is where everything runs.
+    reward_fn: ``traj (B, T, 3) -> (B,)`` (e.g. ``lambda tr: prog.reward(stage, kp, tr)``);
+        may be ``None`` when nothing needs a reward (no guidance, no FK, B = 1).
+    adapter: ``actions (B, T, D) -> traj (B, T, 3)`` (``vls.policies.adapters``).
+    lam: guidance scale λ for this chunk (the controller's λ_t); ``None`` = ``cfg.lambda_max``.
+    generator: on ``cond.device``; the only source of randomness.
+    """
+    cfg.check_for(policy.kind)
+    lam = cfg.lambda_max if lam is None else float(lam)
+    if lam < 0:
+        raise ValueError(f"guidance scale lam must be >= 0, got {lam}")
+    B, dev = cfg.batch_size, cond.device
+    guide = cfg.guidance and lam > 0
+    use_fk = cfg.fk and B > 1
+    if reward_fn is None and (guide or use_fk or (B > 1 and cfg.select == "best")):
+        raise ValueError(
+            "steer needs a reward_fn for guidance, FK resampling or best-of-B selection; pass one "
+            "or use the 'base' method (B=1, no guidance, no FK)"
+        )
+    if reward_fn is not None and adapter is None:
+        raise ValueError("steer got a reward_fn but no adapter: rewards score EE trajectories "
+                         "(B, T, 3); pass the policy's action-to-trajectory adapter")
+    if generator.device.type != torch.device(dev).type:
+        raise ValueError(f"generator is on {generator.device} but cond is on {dev}; create it "
+                         f"with torch.Generator(device={str(dev)!r})")
+    reward = None if reward_fn is None else normalized_reward(policy, adapter, reward_fn)
+    grid = time_grid(policy, cfg.num_steps)
+    n_steps, M = len(grid), cfg.inner_steps(policy.kind)
+    rbf_steps = round(cfg.rbf_early_fraction * n_steps) if cfg.rbf and cfg.rbf_coef > 0 else 0
+    warnings: list[str] = []
+
+    x = torch.randn((B, policy.horizon, policy.action_dim), generator=generator, device=dev,
+                    dtype=cond.dtype)
+    log_w = torch.zeros(B, device=dev, dtype=x.dtype)
+    r_prev = torch.zeros(B, device=dev, dtype=x.dtype)
+    rows: dict[str, list[Tensor]] = {k: [] for k in TRACE_KEYS}
+    nan = torch.tensor(float("nan"), device=dev)
+
+    def score(x_now: Tensor, time) -> Scored:
+        nonlocal guide, use_fk
+        s = score_particles(policy, x_now, time, cond, reward, score_on=cfg.score_on,
+                            need_reward=use_fk, need_grad=guide)
+        if s.error is not None:
+            msg = f"guidance and FK off for the rest of this chunk: {s.error}"
+            logger.warning(msg)
+            warnings.append(msg)
+            guide, use_fk = False, False
+        return s
+
+    for i, (time, time_next) in enumerate(grid):
+        with record_function("steer/score"):
+            s = score(x, time)
+        resampled = False
+        ess = torch.tensor(float(B), device=dev)
+        if use_fk and s.reward is not None:
+            with record_function("steer/resample"):
+                log_w, r_prev = update_log_weights(log_w, s.reward, r_prev, tau=cfg.fk_tau,
+                                                   potential=cfg.fk_potential)
+                ess = effective_sample_size(log_w)
+                if should_resample(i, float(ess), B, trigger=cfg.resample_trigger,
+                                   ess_threshold=cfg.ess_threshold,
+                                   interval=cfg.resample_interval):
+                    idx = resample_indices(normalized_weights(log_w), cfg.resample, generator)
+                    x, r_prev = x[idx], r_prev[idx]
+                    s = Scored(s.out[idx], s.reward[idx],
+                               None if s.grad is None else s.grad[idx], None)
+                    log_w = torch.zeros_like(log_w)
+                    resampled = True
+        rows["time"].append(torch.tensor(float(time), device=dev))
+        rows["reward_mean"].append(nan if s.reward is None else s.reward.mean())
+        rows["reward_max"].append(nan if s.reward is None else s.reward.max())
+        rows["ess"].append(ess)
+        rows["resampled"].append(torch.tensor(resampled, device=dev))
+        rows["lambda"].append(torch.tensor(lam if guide else 0.0, device=dev))
+
+        x_cur = x_next = x
+        for m in range(M):
+            if m > 0:
+                with record_function("steer/mcmc_renoise"):
+                    x_cur = renoise(policy, x_next, time_next, time, generator)
+                with record_function("steer/score"):
+                    s = score(x_cur, time)
+            correction = torch.zeros_like(x_cur)
+            if guide and s.grad is not None:
+                with record_function("steer/guidance"):
+                    g_corr = clip_correction(guidance_correction(policy, time, s.grad, lam),
+                                             cfg.guidance_clip)
+                    correction = correction + g_corr
+            if i < rbf_steps:
+                with record_function("steer/repulsion"):
+                    rep = guidance_correction(
+                        policy, time, repulsion(x_cur, kernel=cfg.rbf_kernel, eps=cfg.rbf_eps),
+                        cfg.rbf_coef,
+                    )
+                    correction = correction + rep
+            if m == 0:
+                rows["guidance_norm"].append(
+                    _per_particle_norm(g_corr) if guide and s.grad is not None
+                    else torch.zeros((), device=dev))
+                rows["repulsion_norm"].append(
+                    _per_particle_norm(rep) if i < rbf_steps else torch.zeros((), device=dev))
+            with record_function("steer/step"):
+                x_next = transition(policy, x_cur, s.out + correction, time, time_next, cfg,
+                                    generator)
+        x = x_next
+
+    with record_function("steer/final"):
+        if cfg.clip_output is not None:
+            x = x.clamp(-cfg.clip_output, cfg.clip_output)
+        with torch.no_grad():
+            actions = policy.unnormalize(x)
+            traj, final_r = _final_scores(adapter, reward_fn, actions, warnings)
+        if use_fk and final_r is not None and bool(torch.isfinite(final_r).all()):
+            log_w, _ = update_log_weights(log_w, final_r, r_prev, tau=cfg.fk_tau,
+                                          potential=cfg.fk_potential)
+        weights = normalized_weights(log_w) if use_fk else torch.full((B,), 1.0 / B, device=dev)
+        best = _select(cfg, final_r, weights, use_fk, generator)
+
+    trace = {k: torch.stack(v).cpu() for k, v in rows.items()}
+    trace["guidance_disabled"] = torch.tensor(bool(warnings))
+    trace["num_resamples"] = trace["resampled"].sum()
+    rewards = torch.full((B,), float("nan")) if final_r is None else final_r.detach().cpu()
+    return SteeringResult(
+        chunk=actions[best].detach(), particles=actions.detach(), best_index=best,
+        rewards=rewards, weights=weights.detach().cpu(),
+        traj=None if traj is None else traj.detach(), trace=trace, warnings=warnings,
+    )
+
+
+def _final_scores(adapter, reward_fn, actions: Tensor, warnings: list[str]):
+    """Adapter trajectory and final rewards of the clean chunks; rewards None when unusable."""
+    if adapter is None:
+        return None, None
+    try:
+        traj = adapter(actions)
+    except Exception as exc:
+        msg = f"adapter raised {type(exc).__name__}: {exc}"
+        logger.warning(msg)
+        warnings.append(msg)
+        return None, None
+    if reward_fn is None:
+        return traj, None
+    try:
+        r = reward_fn(traj)
+    except Exception as exc:  # generated code may raise anything
+        msg = f"final reward raised {type(exc).__name__}: {exc}; choosing particle by weight"
+        logger.warning(msg)
+        warnings.append(msg)
+        return traj, None
+    if not isinstance(r, Tensor) or tuple(r.shape) != (actions.shape[0],):
+        msg = f"final reward has shape {getattr(r, 'shape', type(r))}, expected ({actions.shape[0]},)"
+        logger.warning(msg)
+        warnings.append(msg)
+        return traj, None
+    r = r.detach().to(actions.dtype)
+    if not torch.isfinite(r).all():
+        msg = "final reward is NaN/inf for some particles; they rank last"
+        logger.warning(msg)
+        warnings.append(msg)
+        r = torch.where(torch.isfinite(r), r, torch.full_like(r, float("nan")))
+    return traj, r
+
+
+def _select(cfg: SteeringConfig, final_r: Tensor | None, weights: Tensor, use_fk: bool,
+            generator: torch.Generator) -> int:
+    B = weights.shape[0]
+    if B == 1:
+        return 0
+    if cfg.select == "best":
+        if final_r is None or not torch.isfinite(final_r).any():
+            return int(torch.argmax(weights))
+        return int(torch.argmax(torch.nan_to_num(final_r, nan=float("-inf"))))
+    if use_fk and torch.isfinite(weights).all():
+        p = weights
+    elif final_r is not None and torch.isfinite(final_r).any():
+        p = torch.softmax(torch.nan_to_num(final_r, nan=float("-inf")) / cfg.fk_tau, dim=0)
+    else:
+        p = torch.full_like(weights, 1.0 / B)
+    return int(torch.multinomial(p, 1, generator=generator))
