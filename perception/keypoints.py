@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 
-def cluster_candidates(features: np.ndarray, k: int, seed: int, n_init: int = 3) -> np.ndarray:
+def cluster_candidates(features: np.ndarray, k: int, seed: int, n_init: int = 1) -> np.ndarray:
     """Indices (k',) into the N rows of ``features`` (N, F): the member nearest each k-means
     centre. k' = min(k, number of distinct rows); the result is sorted and duplicate-free."""
     from sklearn.cluster import KMeans

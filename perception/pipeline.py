@@ -42,7 +42,8 @@ class PerceptionConfig:
     width: int = 320
     height: int = 240
     max_depth: float = 3.0
-    keypoints_per_object: int = 5
+    keypoints_per_object: int = 5      # k of the per-object k-means
+    kmeans_n_init: int = 1             # k-means++ restarts (seeded)
     max_points_per_object: int = 1500
     merge_radius: float = 0.05
     # The table in front of the robot (base at the origin, table top z = 0); keeps the
@@ -65,6 +66,8 @@ class PerceptionConfig:
             raise ValueError(f"max_depth must be > 0 metres, got {self.max_depth}")
         if self.keypoints_per_object < 1:
             raise ValueError(f"keypoints_per_object must be >= 1, got {self.keypoints_per_object}")
+        if self.kmeans_n_init < 1:
+            raise ValueError(f"kmeans_n_init must be >= 1, got {self.kmeans_n_init}")
         if self.max_points_per_object < 10:
             raise ValueError(f"max_points_per_object must be >= 10, got {self.max_points_per_object}")
         if self.merge_radius < 0:
@@ -157,6 +160,12 @@ def perceive(
     keypoints when on_missing="error").
     """
     cfg = config or PerceptionConfig()
+    with threadpool_limits(cfg.threads):  # OpenMP/BLAS (k-means, Open3D) oversubscribe small jobs
+        return _perceive(frames, cameras, cfg, objects, geom_to_object, segmenter, extractor)
+
+
+def _perceive(frames, cameras, cfg: PerceptionConfig, objects, geom_to_object, segmenter,
+              extractor) -> Keypoints:
     t0 = time.perf_counter()
     bodies = dict(objects) if isinstance(objects, Mapping) else {n: n for n in objects}
     names = list(bodies)
@@ -179,8 +188,7 @@ def perceive(
     for view in views:
         try:
             valid = view.require_depth()
-            with threadpool_limits(cfg.threads):
-                raw_masks = segmenter.segment(view, names)
+            raw_masks = segmenter.segment(view, names)
         except (EmptyDepthError, NoTableError) as exc:
             errors.append(exc)
             logger.warning("camera %r skipped: %s", view.name, exc)
@@ -198,24 +206,24 @@ def perceive(
     xyz_all, obj_all = [], []
     missing: dict[str, str] = {}
     timings["features"] = timings["keypoints"] = 0.0
-    with threadpool_limits(cfg.threads):
-        for oi, name in enumerate(names):
-            if not any(name in m for _, m in per_view):
-                missing[name] = dropped.get(name, "not visible in any camera")
-                continue
-            t = time.perf_counter()
-            points, feats = _object_features(name, per_view, cfg, rng, extractor)
-            timings["features"] += time.perf_counter() - t
-            t = time.perf_counter()
-            cand = points[cluster_candidates(feats, cfg.keypoints_per_object, cfg.seed)]
-            cand = cand[in_workspace(cand, bounds)]
-            if len(cand):
-                cand = cand[merge_close(cand, cfg.merge_radius)]
-                xyz_all.append(cand)
-                obj_all.append(np.full(len(cand), oi))
-            else:
-                missing[name] = "all its keypoint candidates lie outside workspace_bounds"
-            timings["keypoints"] += time.perf_counter() - t
+    for oi, name in enumerate(names):
+        if not any(name in m for _, m in per_view):
+            missing[name] = dropped.get(name, "not visible in any camera")
+            continue
+        t = time.perf_counter()
+        points, feats = _object_features(name, per_view, cfg, rng, extractor)
+        timings["features"] += time.perf_counter() - t
+        t = time.perf_counter()
+        cand = points[cluster_candidates(feats, cfg.keypoints_per_object, cfg.seed,
+                                         cfg.kmeans_n_init)]
+        cand = cand[in_workspace(cand, bounds)]
+        if len(cand):
+            cand = cand[merge_close(cand, cfg.merge_radius)]
+            xyz_all.append(cand)
+            obj_all.append(np.full(len(cand), oi))
+        else:
+            missing[name] = "all its keypoint candidates lie outside workspace_bounds"
+        timings["keypoints"] += time.perf_counter() - t
 
     if missing and cfg.on_missing == "error":
         detail = "; ".join(f"{n!r}: {r}" for n, r in missing.items())

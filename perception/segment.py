@@ -174,11 +174,13 @@ def clean_masks(
         if raw > config.max_mask_fraction * total:
             dropped[name] = f"mask covers {raw / total:.0%} of the image (> max_mask_fraction)"
             continue
+        full = m & valid
+        m = full
         if config.erode_pixels:
-            eroded = cv2.erode(m.astype(np.uint8), kernel, iterations=config.erode_pixels) > 0
-            # A thin object may vanish under erosion; then its raw mask is the best we have.
-            m = eroded if eroded.sum() >= config.min_mask_pixels else m
-        m &= valid
+            eroded = (cv2.erode(full.astype(np.uint8), kernel, iterations=config.erode_pixels) > 0)
+            # A thin or far object may vanish under erosion; then the uneroded mask is kept.
+            if eroded.sum() >= config.min_mask_pixels:
+                m = eroded
         if m.sum() < config.min_mask_pixels:
             dropped[name] = f"mask has {int(m.sum())} valid pixels (< min_mask_pixels)"
             continue
@@ -237,9 +239,11 @@ class OracleSegmenter(Segmenter):
 
 @dataclass
 class Segment:
-    """A candidate object region: its mask, color name, shape class and size."""
+    """A candidate object region: its pixels, color name, shape class and size."""
 
-    mask: np.ndarray        # (H, W) bool
+    rows: np.ndarray        # (n,) pixel rows v
+    cols: np.ndarray        # (n,) pixel columns u
+    image_shape: tuple[int, int]
     color: str
     shape: str              # "flat", "compact" or "tall"
     height: float           # metres above the table (95th percentile)
@@ -250,6 +254,13 @@ class Segment:
 
     def grounded(self, config: ClassicalConfig) -> bool:
         return self.bottom < config.ground_height
+
+    @property
+    def mask(self) -> np.ndarray:
+        """(H, W) bool."""
+        m = np.zeros(self.image_shape, bool)
+        m[self.rows, self.cols] = True
+        return m
 
 
 def fit_table(points: np.ndarray, config: ClassicalConfig, seed: int = 0) -> np.ndarray:
@@ -303,20 +314,23 @@ def fit_table(points: np.ndarray, config: ClassicalConfig, seed: int = 0) -> np.
     return np.concatenate([normal, [-normal @ centroid]])
 
 
-def describe(view: View, mask: np.ndarray, heights: np.ndarray, world: np.ndarray,
-             config: ClassicalConfig, family: int | None = None) -> Segment | None:
-    """Name a region: color from its pixels, shape class and size from its 3-D points."""
-    sel = mask & np.isfinite(heights)
-    if not sel.any():
+def describe(view: View, rows: np.ndarray, cols: np.ndarray, heights: np.ndarray,
+             world: np.ndarray, config: ClassicalConfig, family: int | None = None) -> Segment | None:
+    """Name the region of pixels (rows, cols): color from its pixels, shape class and size
+    from its 3-D points (pixels without valid depth are left out)."""
+    h = heights[rows, cols]
+    ok = np.isfinite(h)
+    if not ok.any():
         return None
-    h = heights[sel]
-    pts = world[sel]
+    rows, cols, h = rows[ok], cols[ok], h[ok]
+    pts = world[rows, cols]
     height, bottom = (float(x) for x in np.percentile(h, [95, 3]))
     extent = float(np.max(pts[:, :2].max(axis=0) - pts[:, :2].min(axis=0)))
-    color = segment_color(view.rgb[sel], family, config.colors)
+    color = segment_color(view.rgb[rows, cols], family, config.colors)
     shape = shape_class(height, config.flat_height, config.tall_height)
-    return Segment(mask=sel, color=color, shape=shape, height=height, bottom=bottom,
-                   extent=extent, centroid=pts.mean(axis=0), pixels=int(sel.sum()))
+    return Segment(rows=rows, cols=cols, image_shape=view.shape, color=color, shape=shape,
+                   height=height, bottom=bottom, extent=extent, centroid=pts.mean(axis=0),
+                   pixels=len(rows))
 
 
 def ground_queries(names: Sequence[str]) -> list[ObjectQuery]:
@@ -437,10 +451,8 @@ class ClassicalSegmenter(Segmenter):
             pcd = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(world[v, u]))
             labels = np.asarray(pcd.cluster_dbscan(eps, cfg.dbscan_min_points))
             for lab in range(int(labels.max(initial=-1)) + 1):
-                m = np.zeros(view.shape, bool)
                 pick = labels == lab
-                m[v[pick], u[pick]] = True
-                seg = describe(view, m, heights, world, cfg, family=fam)
+                seg = describe(view, v[pick], u[pick], heights, world, cfg, family=fam)
                 if seg is not None and self.in_workspace(seg):
                     segments.append(seg)
         return segments
@@ -495,7 +507,8 @@ class SamSegmenter(Segmenter):
             above = (heights > cfg.min_height) & (heights < cfg.max_height)
         segments = []
         for proposal in self.generator.generate(view.rgb):
-            seg = describe(view, np.asarray(proposal["segmentation"], bool) & above, heights, world, cfg)
+            rows, cols = np.nonzero(np.asarray(proposal["segmentation"], bool) & above)
+            seg = describe(view, rows, cols, heights, world, cfg)
             if seg is not None and self.classical.in_workspace(seg):
                 segments.append(seg)
         return match_segments(queries, segments, cfg)

@@ -1,16 +1,247 @@
-"""Reward-program contract (being written; API below is stable)."""
+"""The reward-program contract: ``compile_program`` -> ``RewardProgram`` or ``ProgramRejected``.
+
+    from rewards import compile_program, ProgramRejected
+    prog = compile_program(source, num_keypoints=15, horizon=16)
+    r = prog.reward(1, keypoints, traj)     # (K,3), (B,T,3) -> (B,), differentiable w.r.t. traj
+
+Validation happens in three layers (see DESIGN.md and the modules named here):
+
+1. ``rewards.static_check`` in this process, on the syntax tree only;
+2. ``rewards.worker`` in a locked-down worker process (``rewards.pool``, ``rewards.isolation``),
+   which runs each stage on probe inputs and checks the contract (``rewards.probe``);
+3. ``rewards.graph``: the worker traces each stage into ATen ops and returns a plain-data
+   graph; this process rebuilds it from its own op table and replays it with autograd.
+
+The generated source is never executed in this process, unless ``trust=True`` (the CLI's
+``--trust-generated-code``), which skips layers 2-3 and runs the stage functions here directly;
+it is meant for programs a user wrote, is off by default and logs a warning every time.
+
+Per-particle rewards. ``reward`` returns R_s(P, traj[b]) for each particle b, i.e. the stage
+evaluated on that particle's trajectory alone (batch of one), for all particles at once. For a
+program in the paper's format (``return reward.mean()`` over independent per-particle terms),
+these are exactly its per-particle terms: their mean is the program's own value on the batch
+and the gradient of ``reward(...)[b]`` w.r.t. traj[b] is B times the gradient of the program's
+batch mean. The worker rejects programs whose batch value is not the mean (or sum) of the
+per-trajectory values, so this reading is never a silent reinterpretation.
+"""
 
 from __future__ import annotations
 
+import logging
+import time
+from collections.abc import Callable
+
+import torch
+
 from rewards.errors import REASONS, ProgramRejected
+from rewards.graph import GraphError, GraphLimits, GraphTooLarge, ReplayGraph
+from rewards.probe import ProbeConfig, StageProbe, probe_scenes, probe_stage
+from rewards.static_check import StaticLimits, check_source, compile_checked
+
+logger = logging.getLogger(__name__)
+
+TRUST_WARNING = ("TRUSTED MODE: the reward program runs unsandboxed inside this process "
+                 "(--trust-generated-code / trust=True). Use it only for code you wrote yourself; "
+                 "never for VLM output.")
 
 
-class RewardProgram:  # replaced by the real implementation shortly
-    num_stages: int
+class RewardProgram:
+    """A validated reward program with ``num_stages`` stages.
+
+    ``reward(stage, keypoints (K,3), traj (B,T,3)) -> (B,)`` for stage in 1..num_stages.
+    Sandboxed programs replay traced graphs (``trusted`` False); trusted ones call the stage
+    functions directly. ``probes[i]`` holds what validation measured for stage i+1 on the first
+    probe scene; ``isolation`` the worker's isolation report (None when trusted);
+    ``validation_seconds`` the wall time of compile_program.
+    """
+
+    def __init__(self, source: str, num_keypoints: int, horizon: int, stages: list,
+                 probes: list[StageProbe], *, trusted: bool, isolation: dict | None = None,
+                 validation_seconds: float = 0.0):
+        self.source = source
+        self.num_keypoints = num_keypoints
+        self.horizon = horizon
+        self._stages = stages
+        self.probes = probes
+        self.trusted = trusted
+        self.isolation = isolation
+        self.validation_seconds = validation_seconds
+
+    @property
+    def num_stages(self) -> int:
+        return len(self._stages)
+
+    def graph(self, stage: int) -> ReplayGraph:
+        """The replay graph of a stage (sandboxed programs only)."""
+        self._check_stage(stage)
+        if self.trusted:
+            raise ValueError("a trusted program has no traced graph; compile it with trust=False")
+        return self._stages[stage - 1]
+
+    def reward(self, stage: int, keypoints: torch.Tensor, traj: torch.Tensor) -> torch.Tensor:
+        """Per-particle rewards of ``stage``: keypoints (K,3), traj (B,T,3) -> (B,).
+
+        Differentiable w.r.t. traj (and keypoints); runs on traj's device, in the promoted
+        floating dtype of keypoints and traj.
+        """
+        self._check_stage(stage)
+        self._check_inputs(keypoints, traj)
+        return self._stages[stage - 1].per_particle(keypoints, traj)
+
+    def stage_fn(self, stage: int, keypoints: torch.Tensor) -> Callable[[torch.Tensor], torch.Tensor]:
+        """``traj (B,T,3) -> (B,)`` for one stage and fixed keypoints (a steering reward_fn)."""
+        self._check_stage(stage)
+        return lambda traj: self.reward(stage, keypoints, traj)
+
+    def _check_stage(self, stage: int) -> None:
+        if type(stage) is not int or not 1 <= stage <= self.num_stages:
+            raise ValueError(f"stage must be an int in 1..{self.num_stages} (as in "
+                             f"stageN_guidance), got {stage!r}")
+
+    def _check_inputs(self, keypoints: torch.Tensor, traj: torch.Tensor) -> None:
+        if not isinstance(keypoints, torch.Tensor) or not isinstance(traj, torch.Tensor):
+            raise TypeError("keypoints and traj must be torch tensors")
+        if tuple(keypoints.shape) != (self.num_keypoints, 3):
+            raise ValueError(f"keypoints must have shape ({self.num_keypoints}, 3) as compiled, "
+                             f"got {tuple(keypoints.shape)}; recompile with "
+                             f"num_keypoints={keypoints.shape[0] if keypoints.dim() else '?'}")
+        if traj.dim() != 3 or traj.shape[1] != self.horizon or traj.shape[2] != 3 \
+                or traj.shape[0] < 1:
+            raise ValueError(f"traj must have shape (B, {self.horizon}, 3) as compiled, got "
+                             f"{tuple(traj.shape)}; recompile with horizon=T for another T")
+        if not (keypoints.is_floating_point() and traj.is_floating_point()):
+            raise TypeError(f"keypoints and traj must be floating point, got {keypoints.dtype} "
+                            f"and {traj.dtype}")
+        if keypoints.device != traj.device:
+            raise ValueError(f"keypoints are on {keypoints.device} but traj on {traj.device}")
+
+    def to_dict(self) -> dict:
+        """Plain data: the source and, when sandboxed, the graphs (``from_dict`` rebuilds it
+        without re-running the sandbox: a graph holds no code)."""
+        data = {"source": self.source, "num_keypoints": self.num_keypoints,
+                "horizon": self.horizon, "trusted": self.trusted,
+                "probes": [vars(p) for p in self.probes]}
+        if not self.trusted:
+            data["graphs"] = [g.description for g in self._stages]
+        return data
+
+    @classmethod
+    def from_dict(cls, data: dict, limits: GraphLimits | None = None) -> RewardProgram:
+        if data.get("trusted") or "graphs" not in data:
+            raise ValueError("only sandboxed programs can be rebuilt from data; compile the "
+                             "source again")
+        try:
+            stages = [ReplayGraph.from_dict(g, limits) for g in data["graphs"]]
+        except GraphError as exc:
+            raise ValueError(f"invalid reward graph: {exc}") from None
+        probes = [StageProbe(**p) for p in data.get("probes", [])]
+        return cls(data["source"], int(data["num_keypoints"]), int(data["horizon"]), stages,
+                   probes, trusted=False)
+
+    def __repr__(self) -> str:
+        mode = "trusted, in-process" if self.trusted else "sandboxed graph replay"
+        return (f"RewardProgram(num_stages={self.num_stages}, K={self.num_keypoints}, "
+                f"T={self.horizon}, {mode})")
 
 
-def compile_program(source: str, num_keypoints: int, horizon: int, trust: bool = False, **kw):
-    raise NotImplementedError("sandbox under construction")
+class _DirectStage:
+    """A stage function run in this process (trusted mode), per particle via vmap."""
+
+    def __init__(self, fn: Callable, vectorized: bool):
+        self.fn = fn
+        self.vectorized = vectorized
+
+    def per_particle(self, keypoints: torch.Tensor, traj: torch.Tensor) -> torch.Tensor:
+        if self.vectorized:
+            return torch.func.vmap(self.fn, in_dims=(None, 0))(keypoints, traj.unsqueeze(1))
+        return torch.stack([self.fn(keypoints, traj[b:b + 1]) for b in range(traj.shape[0])])
 
 
-__all__ = ["REASONS", "ProgramRejected", "RewardProgram", "compile_program"]
+def compile_program(source: str, num_keypoints: int, horizon: int, trust: bool = False, *,
+                    pool=None, config=None) -> RewardProgram:
+    """Validate a reward program and return it, or raise ProgramRejected.
+
+    source: Python text in the paper's format (``num_stages = N`` and
+    ``stageN_guidance(keypoints, action_sequence)`` functions, torch available as a name).
+    num_keypoints, horizon: K and T of the inputs the program will see (probing uses them).
+    trust: skip the worker and the graph handoff and run the code in this process (see the
+    module docstring). pool: a ``rewards.pool.WorkerPool`` (default: the process-wide pool).
+    config: a ``rewards.pool.SandboxConfig`` for the static limits and probes when no pool is
+    given explicitly (the default pool uses the defaults).
+    """
+    started = time.perf_counter()
+    for name, value in (("num_keypoints", num_keypoints), ("horizon", horizon)):
+        if type(value) is not int or value < 1:
+            raise ValueError(f"{name} must be a positive int, got {value!r}")
+    if config is None and pool is not None:
+        config = pool.config
+    static = config.static if config is not None else StaticLimits()
+    probe_cfg = config.probe if config is not None else ProbeConfig()
+    checked = check_source(source, static)
+    if trust:
+        return _compile_trusted(checked, num_keypoints, horizon, probe_cfg, started)
+
+    if pool is None:
+        from rewards.pool import default_pool
+        pool = default_pool()
+    answer = pool.validate(source, num_keypoints, horizon)
+    stages, probes = [], []
+    for item in answer["stages"]:
+        index = item["stage"]
+        try:
+            graph = ReplayGraph.from_dict(item["graph"], pool.config.graph)
+        except GraphTooLarge as exc:
+            raise ProgramRejected("resource", f"stage {index}: {exc}", stage=index) from None
+        except GraphError as exc:
+            raise ProgramRejected("forbidden", f"stage {index}: {exc}", stage=index) from None
+        probe = StageProbe(**item["probe"])
+        _cross_check(graph, probe, index, num_keypoints, horizon, pool.config.probe)
+        stages.append(graph)
+        probes.append(probe)
+    if len(stages) != checked.num_stages:
+        raise ProgramRejected("structure", f"the sandbox returned {len(stages)} stages, the "
+                              f"program declares {checked.num_stages}")
+    program = RewardProgram(source, num_keypoints, horizon, stages, probes, trusted=False,
+                            isolation=pool.isolation_report,
+                            validation_seconds=time.perf_counter() - started)
+    logger.debug("accepted %r in %.3f s", program, program.validation_seconds)
+    return program
+
+
+def _cross_check(graph: ReplayGraph, probe: StageProbe, index: int, num_keypoints: int,
+                 horizon: int, cfg: ProbeConfig) -> None:
+    """Replay on the worker's first probe scene; the values must match what it reported."""
+    keypoints, traj = probe_scenes(num_keypoints, horizon, cfg)[0]
+    with torch.no_grad():
+        mine = graph.per_particle(keypoints, traj)
+    theirs = torch.tensor(probe.per_particle, dtype=mine.dtype)
+    if mine.shape != theirs.shape or not torch.allclose(mine, theirs, rtol=1e-4, atol=1e-6):
+        raise ProgramRejected("contract", f"stage {index}: the replayed graph disagrees with "
+                              "the values the sandbox measured.", stage=index)
+
+
+def _compile_trusted(checked, num_keypoints: int, horizon: int, cfg: ProbeConfig,
+                     started: float) -> RewardProgram:
+    logger.warning(TRUST_WARNING)
+    namespace = compile_checked(checked, torch)
+    stages, probes = [], []
+    for index, name in enumerate(checked.stage_names, start=1):
+        fn = namespace[name]
+        probe = probe_stage(fn, index, name, checked.source, num_keypoints, horizon, cfg)
+        keypoints, traj = probe_scenes(num_keypoints, horizon, cfg)[0]
+        stage = _DirectStage(fn, vectorized=True)
+        try:
+            ok = torch.allclose(stage.per_particle(keypoints, traj).detach(),
+                                torch.tensor(probe.per_particle), rtol=1e-4, atol=1e-6)
+        except Exception:  # noqa: BLE001 - vmap cannot run it: loop over particles instead
+            ok = False
+        if not ok:
+            logger.info("stage %d: vmap unavailable, evaluating particles one by one", index)
+            stage = _DirectStage(fn, vectorized=False)
+        stages.append(stage)
+        probes.append(probe)
+    return RewardProgram(checked.source, num_keypoints, horizon, stages, probes, trusted=True,
+                         validation_seconds=time.perf_counter() - started)
+
+
+__all__ = ["REASONS", "ProgramRejected", "RewardProgram", "compile_program", "TRUST_WARNING"]

@@ -8,11 +8,11 @@ if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
     os.environ["MUJOCO_GL"] = "egl"
 
 from sim.camera import CameraParams  # noqa: E402
-from sim.env import MAX_OBJECTS, EnvConfig, TabletopEnv, make_env  # noqa: E402
+from sim.env import MAX_OBJECTS, EnvConfig, TabletopEnv, load_env_config, make_env  # noqa: E402
 from sim.perturbations import PERTURBATIONS, register_perturbation  # noqa: E402
 from sim.tasks import TASKS, Task, register_task  # noqa: E402
 
 __all__ = [
     "CameraParams", "EnvConfig", "MAX_OBJECTS", "PERTURBATIONS", "TASKS", "Task", "TabletopEnv",
-    "make_env", "register_perturbation", "register_task",
+    "load_env_config", "make_env", "register_perturbation", "register_task",
 ]

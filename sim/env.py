@@ -267,7 +267,7 @@ class TabletopEnv:
                 return
 
     def _track_grasp(self) -> None:
-        for k, obj in enumerate(self._specs):
+        for obj in self._specs:
             if obj.kind != 0:
                 continue
             left, right = self._finger_contacts(obj.name)

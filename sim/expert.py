@@ -9,7 +9,7 @@ orientation with the most room to the neighbouring objects.
 Phases (each a TCP goal, a gripper command, a tolerance and a speed cap):
 
 - ``touch_cube``: ``approach`` above the target cube with the gripper closing, ``descend``
-  until the fingers touch it, ``retreat`` a few centimetres up.
+  until the fingers touch it, ``hold`` there briefly, ``retreat`` a few centimetres up.
 - ``place_cube``: ``approach`` above the cube with the fingers open, ``descend`` around it,
   ``grasp`` (close and wait), ``lift`` to a carry height that clears every object on the way,
   ``carry`` above the target plate, ``lower`` until the cube is just above the plate,
@@ -53,6 +53,7 @@ class ExpertConfig:
 
     approach_height: TCP above the target's top before descending.
     touch_depth: how far below the cube's top the touch descent aims (contact stops it first).
+    touch_hold: control steps to stay on the cube after the touch.
     touch_retreat: rise after the touch.
     grasp_height: TCP above the table when closing on a cube (pads cover 1..4 cm of it).
     grasp_open: gripper command while approaching a grasp (0.75 -> 6 cm finger gap).
@@ -69,17 +70,18 @@ class ExpertConfig:
     ik: IKConfig = field(default_factory=IKConfig)
     approach_height: float = 0.08
     touch_depth: float = 0.01
-    touch_retreat: float = 0.05
+    touch_retreat: float = 0.08
+    touch_hold: int = 2
     grasp_height: float = 0.012
     grasp_open: float = 0.75
     carry_height: float = 0.14
     clearance: float = 0.04
     place_gap: float = 0.006
-    retreat_height: float = 0.08
+    retreat_height: float = 0.10
     tolerance: float = 0.012
     fine_tolerance: float = 0.004
-    fast_speed: float = 0.30
-    slow_speed: float = 0.15
+    fast_speed: float = 0.18
+    slow_speed: float = 0.09
     gripper_steps: int = 4
     phase_steps: int = 50
 
@@ -93,8 +95,9 @@ class ExpertConfig:
                 raise ValueError(f"ExpertConfig.{name} must be >= 0, got {getattr(self, name)!r}")
         if not 0.0 <= self.grasp_open <= 1.0:
             raise ValueError(f"ExpertConfig.grasp_open must be in [0, 1], got {self.grasp_open}")
-        if self.gripper_steps < 1 or self.phase_steps < 1:
-            raise ValueError("ExpertConfig.gripper_steps and phase_steps must be >= 1")
+        if self.gripper_steps < 1 or self.phase_steps < 1 or self.touch_hold < 0:
+            raise ValueError("ExpertConfig.gripper_steps and phase_steps must be >= 1, "
+                             "touch_hold >= 0")
 
 
 @dataclass
@@ -237,6 +240,8 @@ class ScriptedExpert:
                   cfg.fast_speed),
             Phase("descend", lambda: np.array([pos[0], pos[1], top - cfg.touch_depth]), 0.0,
                   cfg.fine_tolerance, cfg.slow_speed, until=touched),
+            Phase("hold", lambda: self.env.ee_position(), 0.0, cfg.tolerance, cfg.slow_speed,
+                  wait=cfg.touch_hold),
             Phase("retreat", lambda: self.env.ee_position() + [0, 0, cfg.touch_retreat], 0.0,
                   cfg.tolerance, cfg.slow_speed),
         ]

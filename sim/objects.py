@@ -119,7 +119,7 @@ def distractor(shape: str, color: str) -> ObjectSpec:
                       mass=mass, color=color)
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def shape_mesh(shape: str) -> trimesh.Trimesh:
     """The object's surface as a trimesh in its body frame (origin at the bounding-box centre).
 

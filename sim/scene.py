@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from sim import robot
-from sim.objects import CUBE_SIZE, ObjectSpec, shape_mesh
+from sim.objects import CUBE_SIZE, PLATE_HEIGHT, PLATE_RADIUS, ObjectSpec, shape_mesh
 
 logger = logging.getLogger(__name__)
 
@@ -234,10 +234,9 @@ def build_spec(scene: SceneSpec) -> mujoco.MjSpec:
     )
     world.add_light(name="top_light", pos=[0.5, 0.0, 2.0], dir=[0.0, 0.0, -1.0],
                     diffuse=[0.6, 0.6, 0.6], specular=[0.1, 0.1, 0.1], castshadow=True)
-    cam = world.add_camera(name="front", pos=list(scene.camera.front_pos),
-                           quat=list(look_at_quat(scene.camera.front_pos, scene.camera.front_target)),
-                           fovy=scene.camera.front_fovy)
-    del cam
+    world.add_camera(name="front", pos=list(scene.camera.front_pos),
+                     quat=list(look_at_quat(scene.camera.front_pos, scene.camera.front_target)),
+                     fovy=scene.camera.front_fovy)
 
     for obj in scene.objects:
         if obj.name not in scene.layout:
@@ -259,8 +258,6 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, place: Placement) -> None:
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[CUBE_SIZE / 2] * 3, condim=4,
                       friction=[1.0, 0.01, 0.0005], **common)
     elif obj.shape == "plate":
-        from sim.objects import PLATE_HEIGHT, PLATE_RADIUS
-
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[PLATE_RADIUS, PLATE_HEIGHT / 2, 0],
                       friction=[1.0, 0.005, 0.0001], **common)
     else:

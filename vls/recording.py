@@ -94,6 +94,7 @@ def _write(group: h5py.Group, name: str, value: Any, path: str, manifest: dict[s
     if isinstance(value, dict):
         sub = group.create_group(name)
         sub.attrs[_KIND] = "dict"
+        sub.attrs["keys"] = json.dumps([str(k) for k in value])  # HDF5 lists names sorted
         for key, item in value.items():
             _write(sub, str(key), item, here, manifest)
     elif isinstance(value, (list, tuple)) and _is_tree(value):
@@ -158,7 +159,11 @@ def write_recording(path: str | Path, data: dict[str, Any]) -> str:
 def _read(node: h5py.Group | h5py.Dataset, path: str, verify: bool, seen: dict[str, str]) -> Any:
     kind = node.attrs.get(_KIND)
     if isinstance(node, h5py.Group):
-        items = {name: _read(node[name], f"{path}/{name}", verify, seen) for name in sorted(node)}
+        names = sorted(node)
+        if kind == "dict" and "keys" in node.attrs:
+            order = json.loads(node.attrs["keys"])
+            names = [n for n in order if n in node] + [n for n in names if n not in order]
+        items = {name: _read(node[name], f"{path}/{name}", verify, seen) for name in names}
         return list(items.values()) if kind == "list" else items
     if kind == "json":
         raw = node[()]

@@ -23,7 +23,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
-import math
 import statistics
 import time
 from dataclasses import dataclass, field
@@ -239,6 +238,47 @@ def uses_rewards(steering: SteeringConfig) -> bool:
 # ------------------------------------------------------------------------------------- episode
 
 
+def sample_chunk(policy, adapter, program, kp_t, obs: dict, stage: int, lam: float, steer_cfg: SteeringConfig,
+                 seed: int, device: str):
+    """One chunk from observation ``obs``: steered by ``program``'s stage ``stage`` reward when a
+    program is given, else the frozen policy alone. Returns (SteeringResult, milliseconds).
+
+    The generator is seeded with ``seed`` on ``device``: the same inputs give the same chunk.
+    """
+    import torch
+
+    from vls.steering import steer
+
+    reward_fn = None
+    if program is not None:
+        def reward_fn(traj):
+            return program.reward(stage, kp_t, traj)
+    gen = torch.Generator(device=device).manual_seed(int(seed))
+    t0 = time.perf_counter()
+    cond = policy.encode(obs)
+    res = steer(policy, cond, reward_fn, adapter if program is not None else None, steer_cfg,
+                lam=lam, generator=gen)
+    return res, 1000.0 * (time.perf_counter() - t0)
+
+
+def stage_request(instruction: str, stage_names: list[str], q, labels, annotated, image):
+    """The VLM stage query for the controller's ``StageQuery`` ``q`` (same in run and replay)."""
+    from rewards.vlm import StageRequest
+
+    return StageRequest(instruction, stage_names, q.current_stage, q.trigger, q.normalized_reward,
+                        q.gripper_closed, labels=list(labels), initial_image=annotated, current_image=image)
+
+
+def selected_trajectory(res, adapter) -> np.ndarray:
+    """EE trajectory ``(T, 3)`` of the chosen particle (through the adapter when not scored)."""
+    import torch
+
+    if res.traj is not None:
+        return _np(res.traj[res.best_index])
+    with torch.no_grad():
+        return _np(adapter(res.chunk[None].float())[0])
+
+
 def _camera_dict(cam, name: str) -> dict[str, Any]:
     return {"name": name, "K": np.asarray(cam.K, np.float64), "T_world_cam": np.asarray(cam.T_world_cam, np.float64),
             "width": int(cam.width), "height": int(cam.height)}
@@ -265,11 +305,11 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
 
     from perception.annotate import annotate
     from perception.pipeline import perceive_env
-    from rewards.vlm import RewardGenerationFailed, RewardRequest, StageRequest
+    from rewards.vlm import RewardGenerationFailed, RewardRequest
     from sim import make_env
     from vls.controller import StageController
     from vls.recording import EpisodeRecorder
-    from vls.steering import resolve_method, steer
+    from vls.steering import resolve_method
     from vls.video import EpisodeVideo, draw_overlay
 
     parts = parts or parts_for(cfg)
@@ -332,9 +372,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
     def ask(q) -> Any:
         image = current_rgb()
         stage_images.append(image)
-        return vlm.stage_query(StageRequest(
-            instruction, stage_names, q.current_stage, q.trigger, q.normalized_reward, q.gripper_closed,
-            labels=list(kp.labels), initial_image=annotated, current_image=image))
+        return vlm.stage_query(stage_request(instruction, stage_names, q, kp.labels, annotated, image))
 
     controller = (StageController(ctrl_cfg, program.num_stages, lambda_max=steer_cfg.lambda_max, stage_query=ask)
                   if steered else None)
@@ -346,20 +384,12 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
         stage = controller.stage if controller else 0
         lam = controller.lam if controller else 0.0
         score_stage = stage or (program.num_stages if steered else 0)
-        reward_fn = None
-        if steered:
-            def reward_fn(traj, _s=score_stage):
-                return program.reward(_s, kp_t, traj)
-        use_cfg = steer_cfg if steered else base_cfg
         seed_c = chunk_seed(seed, chunk_i)
-        gen = torch.Generator(device=device).manual_seed(seed_c)
-        t0 = time.perf_counter()
-        cond = policy.encode(obs)
-        res = steer(policy, cond, reward_fn, adapter if steered else None, use_cfg, lam=lam, generator=gen)
-        chunk_ms.append(1000.0 * (time.perf_counter() - t0))
+        res, ms = sample_chunk(policy, adapter, program, kp_t, obs, score_stage, lam,
+                               steer_cfg if steered else base_cfg, seed_c, device)
+        chunk_ms.append(ms)
         chunk = _np(res.chunk).astype(np.float64)
-        with torch.no_grad():
-            traj = _np(res.traj[res.best_index]) if res.traj is not None else _np(adapter(res.chunk[None].float())[0])
+        traj = selected_trajectory(res, adapter)
         if controller:
             stages_seen.append(stage)
         rec.add_chunk({
@@ -384,6 +414,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
             step += 1
             if step >= max_steps or decided(env):
                 break
+        rec.chunks[-1]["gripper_after"] = float(obs["gripper"][0])
         if controller:
             n_img = len(stage_images)
             decision = controller.observe(res.reward, gripper=float(obs["gripper"][0]))
@@ -533,4 +564,4 @@ def format_summary(summary: dict[str, Any]) -> str:
 
 
 __all__ = ["RunConfig", "VideoConfig", "build_run_config", "chunk_seed", "run_episode", "run_episodes",
-           "run_episode_job", "save_episode", "targets_for", "math"]
+           "run_episode_job", "save_episode", "targets_for"]

@@ -103,3 +103,12 @@ def test_wrist_camera_moves_with_the_hand():
     assert np.linalg.norm(after[:3, 3] - before[:3, 3]) > 0.05
     # it looks roughly down the gripper (hand z axis)
     assert after[:3, 2] @ env.ee_rotation()[:, 2] > 0.9
+
+
+def test_env_can_render_without_gl():
+    env = make_env("touch_cube", seed=0, render_backend="raycast")
+    out = env.render("front", 40, 30)
+    assert set(out) == {"rgb", "depth", "seg"}
+    cubes = {g for g, o in env.geom_to_object.items() if o.endswith("cube")}
+    assert np.isin(out["seg"], list(cubes)).any()
+    assert (out["depth"][out["seg"] < 0] == 0).all() and (out["depth"][out["seg"] >= 0] > 0).all()

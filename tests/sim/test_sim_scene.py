@@ -5,7 +5,15 @@ import pytest
 
 from sim import PERTURBATIONS, make_env
 from sim.objects import DISTRACTOR_SHAPES, OOD_COLORS, TRAIN_COLORS, cube, shape_mesh
-from sim.scene import OOD_REGION, REACH_REGION, TRAIN_REGION, LayoutConfig, Region, SceneError, sample_layout
+from sim.scene import (
+    OOD_REGION,
+    REACH_REGION,
+    TRAIN_REGION,
+    LayoutConfig,
+    Region,
+    SceneError,
+    sample_layout,
+)
 
 
 def _layout_xy(env):

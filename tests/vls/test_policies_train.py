@@ -39,16 +39,16 @@ def test_windows_pad_with_the_last_action(demos):
 def test_tiny_model_loss_falls(kind, demos, tmp_path):
     steps = []
 
-    result = train_policy(tiny_cfg(kind, 300), demos, tmp_path / kind, seed=0,
+    result = train_policy(tiny_cfg(kind, 200), demos, tmp_path / kind, seed=0,
                           progress=lambda s, loss: steps.append(loss))
-    assert len(steps) == 300
+    assert len(steps) == 200
     first, last = sum(steps[:20]) / 20, sum(steps[-20:]) / 20
     assert last < 0.6 * first, f"loss did not fall enough: {first:.3f} -> {last:.3f}"
     assert (tmp_path / kind / "training_curve.png").stat().st_size > 1000
     prov = (tmp_path / kind / "provenance.json").read_text()
-    assert '"data_sha256"' in prov and '"training_steps": 300' in prov
+    assert '"data_sha256"' in prov and '"training_steps": 200' in prov
     policy = load_policy(tmp_path / kind)
-    assert policy.kind == kind and result.steps == 300
+    assert policy.kind == kind and result.steps == 200
 
 
 def test_resume_matches_an_uninterrupted_run(demos, tmp_path):

@@ -10,7 +10,8 @@ from vls.recording import EpisodeRecorder, RecordingError, read_recording, write
 
 
 def _recorder(rng: np.random.Generator) -> EpisodeRecorder:
-    rec = EpisodeRecorder({"task": "touch_cube", "seed": 3, "config": {"steering": {"batch_size": 4}}})
+    rec = EpisodeRecorder({"task": "touch_cube", "seed": 3, "config": {"steering": {"batch_size": 4}},
+                           "objects": {"red cube": "red_cube", "blue cube": "blue_cube", "a": "a"}})
     rec.add_perception(
         0,
         {"rgb": rng.integers(0, 255, (24, 32, 3), dtype=np.uint8),
@@ -39,6 +40,7 @@ def test_round_trip_keeps_every_value(tmp_path):
     assert back.checksum == checksum and back.format_version == 1
     want = rec.to_dict()
     assert back.meta == want["meta"]
+    assert list(back.meta["objects"]) == ["red cube", "blue cube", "a"]  # insertion order kept
     p = back.perception[0]
     np.testing.assert_array_equal(p["frames"]["rgb"], want["perception"][0]["frames"]["rgb"])
     assert p["frames"]["depth"].dtype == np.float32 and p["frames"]["seg"].dtype == np.int32

@@ -90,6 +90,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="steered method (default vls-no-mcmc; see vls.steering.methods)")
     parser.add_argument("--repeats", type=int, default=10, help="timed chunks per side (default 10)")
     parser.add_argument("--warmup", type=int, default=2, help="untimed chunks first (default 2)")
+    parser.add_argument("--threads", type=int, default=1,
+                        help="torch CPU threads (default 1; this machine's cores are shared)")
     parser.add_argument("--no-profile", action="store_true", help="skip the profiler pass")
     add_common(parser, out="outputs/bench")
 
@@ -101,6 +103,9 @@ def run(args: argparse.Namespace) -> int:
     from vls.steering import SteeringConfig, resolve_method
 
     torch.manual_seed(args.seed)
+    if args.threads < 1:
+        raise ValueError(f"--threads must be >= 1, got {args.threads}")
+    torch.set_num_threads(args.threads)
     for name in ("B", "T", "steps", "repeats"):
         if getattr(args, name) < 1:
             raise ValueError(f"--{name} must be >= 1, got {getattr(args, name)}")

@@ -64,21 +64,23 @@ def run(args: argparse.Namespace) -> int:
 
     cfg = resolve_config(args)
     out = Path(args.out)
-    bar = tqdm(total=cfg.train.steps, desc=f"train {args.policy}", unit="step", dynamic_ncols=True,
-               mininterval=0.5 if sys.stderr.isatty() else 30.0)
+    bars = []
 
     def progress(step: int, loss: float) -> None:
-        if bar.n == 0 and step > 1:
-            bar.update(step - 1)  # resumed run
-        bar.update(1)
+        if not bars:  # created on the first step, so input errors print without a bar
+            bars.append(tqdm(total=cfg.train.steps, initial=step - 1, desc=f"train {args.policy}",
+                             unit="step", dynamic_ncols=True,
+                             mininterval=0.5 if sys.stderr.isatty() else 30.0))
+        bars[0].update(1)
         if step % 10 == 0:
-            bar.set_postfix(loss=f"{loss:.4f}")
+            bars[0].set_postfix(loss=f"{loss:.4f}", refresh=False)
 
     try:
         result = train_policy(cfg, args.data, out, seed=args.seed, device=args.device,
                               resume=not args.no_resume, progress=progress)
     finally:
-        bar.close()
+        for bar in bars:
+            bar.close()
     rows = [
         ("policy", args.policy), ("data", args.data), ("out", str(result.out_dir)),
         ("steps", str(result.steps)), ("resumed from", str(result.resumed_from)),

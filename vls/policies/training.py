@@ -171,9 +171,18 @@ def train_policy(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     tc = cfg.train
+    threads = torch.get_num_threads()
     torch.set_num_threads(tc.num_threads)
-    data_hash = file_sha256(data)
+    try:
+        return _train(cfg, data, out, seed=seed, device=device, resume=resume, progress=progress)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _train(cfg: TrainRunConfig, data, out: Path, *, seed, device, resume, progress) -> TrainResult:
+    tc = cfg.train
     windows = load_windows(data, cfg.policy, tc.max_demos)
+    data_hash = file_sha256(data)
     policy = _seeded_policy(cfg.policy, seed, device)
     proprio = torch.cat([windows.obs[k] for k in ("qpos", "gripper", "ee_pos")], dim=-1)
     policy.normalizer.fit(windows.actions, proprio, windows.obs["objects"], windows.obs["object_mask"])

@@ -23,6 +23,7 @@ from dataclasses import dataclass
 
 import torch
 from torch import Tensor
+from torch.profiler import record_function
 
 from vls.policies.base import DenoisingPolicy
 
@@ -40,7 +41,7 @@ def normalized_reward(policy: DenoisingPolicy, adapter, reward_fn) -> Normalized
 
 def base_prediction(policy: DenoisingPolicy, x: Tensor, time: int | float, cond: Tensor) -> Tensor:
     """The frozen policy's ε (diffusion) or v (flow) for ``x (B, T, D)``, without a graph."""
-    with torch.no_grad():
+    with torch.no_grad(), record_function("steer/base_prediction"):
         return policy.model_output(x, time, cond)
 
 
@@ -83,7 +84,7 @@ def score_particles(
         out = base_prediction(policy, x, time, cond)
         target = x if score_on == "noisy" else clean_estimate(policy, x, out, time)
         try:
-            with torch.no_grad():
+            with torch.no_grad(), record_function("steer/reward"):
                 r = reward(target)
         except Exception as exc:  # generated code may raise anything
             return Scored(out, error=f"reward raised {type(exc).__name__}: {exc}")
@@ -95,16 +96,18 @@ def score_particles(
             out = base_prediction(policy, x, time, cond)
             target = xg
         else:
-            out = policy.model_output(xg, time, cond)
+            with record_function("steer/base_prediction"):
+                out = policy.model_output(xg, time, cond)
             target = clean_estimate(policy, xg, out, time)
         try:
-            r = reward(target)
-            if not isinstance(r, Tensor) or tuple(r.shape) != (B,):
-                return Scored(out.detach(), error=_shape_error(r, B))
-            if r.requires_grad:
-                (g,) = torch.autograd.grad(r.sum(), xg, allow_unused=True)
-            else:
-                g = None
+            with record_function("steer/reward"):
+                r = reward(target)
+                if not isinstance(r, Tensor) or tuple(r.shape) != (B,):
+                    return Scored(out.detach(), error=_shape_error(r, B))
+                if r.requires_grad:
+                    (g,) = torch.autograd.grad(r.sum(), xg, allow_unused=True)
+                else:
+                    g = None
         except Exception as exc:  # generated code may raise anything
             return Scored(out.detach(), error=f"reward raised {type(exc).__name__}: {exc}")
     g = torch.zeros_like(x) if g is None else g

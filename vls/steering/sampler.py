@@ -185,8 +185,7 @@ def steer(
         return s
 
     for i, (time, time_next) in enumerate(grid):
-        with record_function("steer/score"):
-            s = score(x, time)
+        s = score(x, time)
         resampled = False
         ess = torch.tensor(float(B), device=dev)
         if use_fk and s.reward is not None:
@@ -215,8 +214,7 @@ def steer(
             if m > 0:
                 with record_function("steer/mcmc_renoise"):
                     x_cur = renoise(policy, x_next, time_next, time, generator)
-                with record_function("steer/score"):
-                    s = score(x_cur, time)
+                s = score(x_cur, time)
             correction = torch.zeros_like(x_cur)
             if guide and s.grad is not None:
                 with record_function("steer/guidance"):

@@ -73,9 +73,9 @@ class GaussianMixturePolicy:
         """Per-component (mean scale, std of a, noise std) at ``time``: x = c·a + n·ε."""
         if self.kind == "diffusion":
             ab = self.schedule.alpha_bar(int(time))
-            return torch.tensor(math.sqrt(ab)), self.stds, torch.tensor(math.sqrt(1 - ab))
+            return _f64(math.sqrt(ab)), self.stds, _f64(math.sqrt(1 - ab))
         t = float(time)
-        return torch.tensor(t), self.stds, torch.tensor(1 - t)
+        return _f64(t), self.stds, _f64(1 - t)
 
     def model_output(self, x: Tensor, time, cond: Tensor) -> Tensor:
         """Exact ε (diffusion) or velocity (flow) for ``x (B, T, D)``; differentiable in ``x``."""
@@ -109,6 +109,10 @@ class GaussianMixturePolicy:
         eps = torch.randn((n, self.horizon, self.action_dim), generator=generator,
                           dtype=torch.float64)
         return (self.env_means[comp] + self.env_stds[comp].view(-1, 1, 1) * eps).float()
+
+
+def _f64(v: float) -> Tensor:
+    return torch.tensor(v, dtype=torch.float64)
 
 
 def tilted_mixture(means: Tensor, stds: Tensor, weights: Tensor, c: Tensor, tau: float = 1.0):

@@ -1,0 +1,83 @@
+import numpy as np
+
+from perception.features import keypoint_features, minmax, pca
+from perception.keypoints import (
+    cluster_candidates,
+    in_workspace,
+    mean_shift,
+    merge_close,
+    stable_order,
+)
+
+
+def test_cluster_candidates_are_members_nearest_each_centre():
+    rng = np.random.default_rng(0)
+    centres = np.array([[0, 0], [5, 0], [0, 5], [5, 5], [10, 10]], float)
+    X = np.concatenate([c + 0.1 * rng.standard_normal((40, 2)) for c in centres])
+    idx = cluster_candidates(X, k=5, seed=0)
+    assert len(idx) == 5 and len(set(idx.tolist())) == 5
+    picked = X[idx]
+    # one candidate per blob, each within the blob
+    d = np.linalg.norm(picked[:, None] - centres[None], axis=-1)
+    assert sorted(d.argmin(axis=1).tolist()) == [0, 1, 2, 3, 4]
+    assert d.min(axis=1).max() < 0.3
+    np.testing.assert_array_equal(idx, cluster_candidates(X, k=5, seed=0))
+
+
+def test_cluster_candidates_with_fewer_distinct_points_than_k():
+    X = np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 1.0]])
+    idx = cluster_candidates(X, k=5, seed=0)
+    assert len(idx) == 2
+    assert len(cluster_candidates(np.zeros((0, 6)), k=5, seed=0)) == 0
+    assert len(cluster_candidates(np.ones((7, 6)), k=5, seed=0)) == 1
+
+
+def test_merge_close_keeps_far_points_and_fuses_near_ones():
+    near = np.array([[0.0, 0.0, 0.0], [0.01, 0.0, 0.0], [0.0, 0.015, 0.0]])
+    far = np.array([[0.3, 0.0, 0.0]])
+    keep = merge_close(np.concatenate([near, far]), 0.05)
+    assert len(keep) == 2 and 3 in keep.tolist()
+    # representative is an original candidate, the one nearest the mode
+    assert keep[0] in (0, 1, 2)
+    assert len(merge_close(near, 0.005)) == 3
+    assert merge_close(near[:1], 0.05).tolist() == [0]
+    assert len(merge_close(near, 0.0)) == 3
+
+
+def test_mean_shift_modes_and_labels():
+    X = np.array([[0, 0, 0], [0.01, 0, 0], [1, 1, 1], [1.01, 1, 1]], float)
+    modes, labels = mean_shift(X, 0.05)
+    assert len(modes) == 2
+    assert labels[0] == labels[1] != labels[2] == labels[3]
+    np.testing.assert_allclose(np.sort(modes[:, 0]), [0.005, 1.005], atol=1e-6)
+
+
+def test_in_workspace():
+    b = np.array([[0, 1], [-1, 1], [0, 0.5]])
+    pts = np.array([[0.5, 0, 0.1], [1.5, 0, 0.1], [0.5, 0, -0.1]])
+    assert in_workspace(pts, b).tolist() == [True, False, False]
+
+
+def test_stable_order_by_object_then_position():
+    xyz = np.array([[0.2, 0, 0], [0.1, 0, 0], [0.3, 0, 0], [0.1, 0.2, 0], [0.1, 0.1, 0]])
+    obj = np.array([1, 1, 0, 0, 0])
+    order = stable_order(xyz, obj)
+    assert order.tolist() == [4, 3, 2, 1, 0]
+    # float noise below 0.1 mm cannot swap keypoints that tie on x
+    noisy = xyz + np.array([[0, 0, 0], [1e-6, 0, 0], [0, 0, 0], [-1e-6, 0, 0], [1e-6, 0, 0]])
+    assert stable_order(noisy, obj).tolist() == order.tolist()
+
+
+def test_features_pca_minmax_shapes_and_degenerate_cases():
+    rng = np.random.default_rng(1)
+    raw = rng.standard_normal((50, 6))
+    xyz = rng.random((50, 3))
+    f = keypoint_features(raw, xyz)
+    assert f.shape == (50, 6)
+    assert f.min() >= 0 and f.max() <= 1
+    np.testing.assert_allclose(f.max(axis=0), 1.0)
+    # constant colors and normals: PCA part is all zero, xyz part still spans [0, 1]
+    f = keypoint_features(np.ones((50, 6)), xyz)
+    assert np.all(f[:, :3] == 0) and np.allclose(f[:, 3:].max(axis=0), 1)
+    assert pca(raw[:1]).shape == (1, 3)
+    assert np.all(minmax(np.ones((4, 2))) == 0)

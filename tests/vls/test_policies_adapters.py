@@ -1,0 +1,69 @@
+"""Action -> EE trajectory adapters: values against MuJoCo, gradients against finite differences."""
+
+import mujoco
+import numpy as np
+import pytest
+import torch
+
+from sim import robot
+from vls.policies.adapters import EEDeltaToTrajectory, JointToEETrajectory
+
+
+def random_joints(n, seed=0):
+    rng = np.random.default_rng(seed)
+    lo, hi = robot.JOINT_LIMITS[:, 0], robot.JOINT_LIMITS[:, 1]
+    return rng.uniform(lo + 0.1, hi - 0.1, (n, 7))
+
+
+def test_joint_targets_map_to_the_mujoco_tcp():
+    model = mujoco.MjModel.from_xml_path(str(robot.MJCF_PATH))
+    data = mujoco.MjData(model)
+    site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "ee")
+    qadr = [model.jnt_qposadr[mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j)]
+            for j in robot.JOINT_NAMES]
+    q = random_joints(12)
+    expected = []
+    for row in q:
+        data.qpos[qadr] = row
+        mujoco.mj_kinematics(model, data)
+        expected.append(data.site_xpos[site].copy())
+    actions = torch.as_tensor(np.concatenate([q, np.ones((12, 1))], 1)).reshape(3, 4, 8)
+    traj = JointToEETrajectory("cpu", dtype=torch.float64)(actions)
+    assert traj.shape == (3, 4, 3)
+    assert np.allclose(traj.reshape(12, 3).numpy(), np.asarray(expected), atol=1e-6)
+
+
+def test_joint_adapter_gradient_matches_finite_differences():
+    adapter = JointToEETrajectory("cpu", dtype=torch.float64)
+    q = torch.as_tensor(np.concatenate([random_joints(6, 1), np.zeros((6, 1))], 1)).reshape(2, 3, 8)
+    q.requires_grad_(True)
+    assert torch.autograd.gradcheck(adapter, (q,), eps=1e-6, atol=1e-6)
+    traj = adapter(q)
+    traj.sum().backward()
+    assert torch.all(q.grad[..., 7] == 0), "the gripper column does not move the TCP"
+
+
+def test_joint_adapter_float32_batches_and_rejects_bad_shapes():
+    adapter = JointToEETrajectory("cpu")
+    a = torch.as_tensor(np.concatenate([random_joints(20 * 16, 2), np.ones((320, 1))], 1), dtype=torch.float32)
+    traj = adapter(a.reshape(20, 16, 8))
+    assert traj.shape == (20, 16, 3) and traj.dtype == torch.float32
+    home = torch.as_tensor(np.r_[robot.HOME_QPOS, 1.0], dtype=torch.float32).view(1, 1, 8)
+    assert np.allclose(adapter(home)[0, 0].numpy(), [0.45, 0.0, 0.30], atol=0.02)
+    with pytest.raises(ValueError, match="D>=7"):
+        adapter(torch.zeros(2, 16, 5))
+
+
+def test_ee_delta_adapter_is_a_cumulative_sum_with_exact_gradient():
+    origin = np.array([0.4, -0.1, 0.3])
+    adapter = EEDeltaToTrajectory(origin, "cpu", scale=0.5)
+    d = torch.randn(2, 5, 7, dtype=torch.float64, generator=torch.Generator().manual_seed(0))
+    traj = adapter(d)
+    expected = torch.as_tensor(origin) + 0.5 * torch.cumsum(d[..., :3], 1)
+    assert torch.allclose(traj, expected)
+    d.requires_grad_(True)
+    assert torch.autograd.gradcheck(adapter, (d,), eps=1e-6, atol=1e-8)
+    adapter.set_origin(torch.zeros(3, dtype=torch.float64))
+    assert torch.allclose(adapter(d.detach())[:, 0], 0.5 * d.detach()[:, 0, :3])
+    with pytest.raises(ValueError, match="origin must be"):
+        adapter.set_origin(np.zeros(2))
