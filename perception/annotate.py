@@ -45,7 +45,7 @@ def annotate(
         contours, _ = cv2.findContours(m, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
         cv2.drawContours(out, contours, -1, _OUTLINE_COLORS[i % len(_OUTLINE_COLORS)], 1, cv2.LINE_AA)
     pixels = np.asarray(pixels).reshape(-1, 2)
-    radius = max(7, round(0.022 * out.shape[1]))
+    radius = max(7, round(0.015 * out.shape[1]))
     font_scale = radius / 20.0
     for idx, (u, v) in enumerate(pixels.tolist()):
         if not (0 <= u < w and 0 <= v < h):

@@ -161,7 +161,9 @@ def point_map(
     depth = np.asarray(depth)
     if depth.ndim != 2:
         raise PerceptionError(f"depth must be a 2-D (H, W) image, got shape {depth.shape}")
-    out = np.full(depth.shape + (3,), np.nan)
-    points, pixels = backproject(depth, K, T_world_cam, max_depth=max_depth, return_pixels=True)
-    out[pixels[:, 1], pixels[:, 0]] = points
-    return out
+    K, T = _check_camera(K, T_world_cam)
+    h, w = depth.shape
+    z = np.where(valid_depth(depth, max_depth), depth, np.nan).astype(np.float64)
+    x = ((np.arange(w) - K[0, 2]) / K[0, 0])[None, :] * z
+    y = ((np.arange(h) - K[1, 2]) / K[1, 1])[:, None] * z
+    return np.stack([x, y, z], axis=-1) @ T[:3, :3].T + T[:3, 3]

@@ -17,7 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
-from threadpoolctl import threadpool_limits
+from threadpoolctl import ThreadpoolController
 
 from perception.backproject import backproject_pixels, project
 from perception.errors import EmptyDepthError, NoTableError, ObjectNotFoundError, PerceptionError
@@ -160,17 +160,33 @@ def perceive(
     keypoints when on_missing="error").
     """
     cfg = config or PerceptionConfig()
-    with threadpool_limits(cfg.threads):  # OpenMP/BLAS (k-means, Open3D) oversubscribe small jobs
+    with _thread_limit(cfg.threads):  # OpenMP/BLAS (k-means, Open3D) oversubscribe small jobs
         return _perceive(frames, cameras, cfg, objects, geom_to_object, segmenter, extractor)
+
+
+_CONTROLLER: ThreadpoolController | None = None
+
+
+def _thread_limit(n: int):
+    """Context manager capping BLAS/OpenMP threads; the library scan is done once."""
+    global _CONTROLLER
+    if _CONTROLLER is None:
+        import open3d  # noqa: F401  (load its OpenMP runtime before the scan)
+        import sklearn.cluster  # noqa: F401
+
+        _CONTROLLER = ThreadpoolController()
+    return _CONTROLLER.limit(limits=n)
 
 
 def _perceive(frames, cameras, cfg: PerceptionConfig, objects, geom_to_object, segmenter,
               extractor) -> Keypoints:
     t0 = time.perf_counter()
+    if isinstance(objects, str) or not isinstance(objects, (Mapping, Sequence)):
+        raise PerceptionError(f"objects must be a list of names or a {{name: body}} mapping, got {objects!r}")
+    if not isinstance(objects, Mapping) and len(set(objects)) != len(objects):
+        raise PerceptionError(f"object names must be distinct, got {list(objects)}")
     bodies = dict(objects) if isinstance(objects, Mapping) else {n: n for n in objects}
     names = list(bodies)
-    if len(names) != len(set(names)):
-        raise PerceptionError(f"object names must be distinct, got {names}")
     if not names:
         raise PerceptionError("perceive needs at least one object name")
     views = _views(frames, cameras, cfg.max_depth)

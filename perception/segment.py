@@ -300,16 +300,16 @@ def fit_table(points: np.ndarray, config: ClassicalConfig, seed: int = 0) -> np.
             f"no horizontal plane (within {config.max_table_tilt_deg} deg of level) in the view; "
             "point the camera at the table or use the oracle segmenter"
         )
-    # Least-squares refit on all inliers, then check coverage on the full cloud.
-    inl = np.abs(points @ best[:3] + best[3]) < config.plane_distance
-    share = inl.mean()
+    # Coverage on the full cloud; least-squares refit on the sample's inliers.
+    share = float((np.abs(points @ best[:3] + best[3]) < config.plane_distance).mean())
     if share < config.min_table_fraction:
         raise NoTableError(
             f"the largest level plane covers only {share:.0%} of the view (< "
             f"min_table_fraction={config.min_table_fraction:.0%}): the camera sees no table"
         )
-    centroid = points[inl].mean(axis=0)
-    _, _, vt = np.linalg.svd(points[inl] - centroid, full_matrices=False)
+    inl = sample[np.abs(sample @ best[:3] + best[3]) < config.plane_distance]
+    centroid = inl.mean(axis=0)
+    _, _, vt = np.linalg.svd(inl - centroid, full_matrices=False)
     normal = vt[-1] if vt[-1][2] > 0 else -vt[-1]
     return np.concatenate([normal, [-normal @ centroid]])
 
@@ -439,6 +439,10 @@ class ClassicalSegmenter(Segmenter):
         world, heights = self.scene_geometry(view)
         with np.errstate(invalid="ignore"):
             above = (heights > cfg.min_height) & (heights < cfg.max_height)
+            if self.workspace is not None:  # skip clustering what cannot count anyway
+                b = self.workspace
+                above &= (world[..., 0] >= b[0, 0] - cfg.max_extent) & (world[..., 0] <= b[0, 1] + cfg.max_extent)
+                above &= (world[..., 1] >= b[1, 0] - cfg.max_extent) & (world[..., 1] <= b[1, 1] + cfg.max_extent)
         families = color_families(view.rgb, cfg.colors)
         segments = []
         for fam in range(len(FAMILIES)):

@@ -10,8 +10,8 @@ costs only the probing and tracing of the program itself.
 The parent enforces the wall clock: a request that does not answer within ``wall_seconds`` gets
 its worker killed (SIGKILL) and is rejected with reason ``resource``. A worker that dies (its
 CPU budget ran out: SIGXCPU/SIGKILL from RLIMIT_CPU; a crash) is replaced. Workers are retired
-after ``max_uses`` programs and after any resource rejection, so no program can leave state
-behind for long.
+after ``max_uses`` programs and after any resource rejection (a worker that ran out of memory
+is not trusted to be healthy), so no program can leave state behind for long.
 
     pool = WorkerPool(SandboxConfig(pool_size=1))
     answer = pool.validate(source, num_keypoints=15, horizon=16)   # or raises ProgramRejected
@@ -59,6 +59,8 @@ class SandboxConfig:
     pool_size: warm idle workers kept ready. max_uses: programs a worker validates before it
     is retired. wall_seconds / cpu_seconds: per-program wall-clock and CPU-time budgets.
     start_seconds: how long a worker may take to boot (torch import + warm-up).
+    workdir_parent: folder for the workers' empty working directories (default: the system
+    temporary folder).
     """
 
     pool_size: int = 1
@@ -66,6 +68,7 @@ class SandboxConfig:
     wall_seconds: float = 30.0
     cpu_seconds: float = 10.0
     start_seconds: float = 180.0
+    workdir_parent: str | None = None
     isolation: IsolationLimits = field(default_factory=IsolationLimits)
     probe: ProbeConfig = field(default_factory=ProbeConfig)
     static: StaticLimits = field(default_factory=StaticLimits)
@@ -109,7 +112,8 @@ class Worker:
 
     def __init__(self, config: SandboxConfig):
         self.config = config
-        self.tmpdir = tempfile.mkdtemp(prefix="vls-sandbox-")
+        self.tmpdir = tempfile.mkdtemp(prefix="vls-sandbox-", dir=config.workdir_parent)
+        self.dirty = False
         self.started = time.perf_counter()
         self.proc = subprocess.Popen(
             [sys.executable, "-I", "-c", BOOT, _package_root(), config.to_json()],
@@ -251,7 +255,12 @@ class Worker:
                 pipe.close()
             except OSError:
                 pass
-        shutil.rmtree(self.tmpdir, ignore_errors=True)
+        if os.path.isdir(self.tmpdir):
+            if os.listdir(self.tmpdir):
+                self.dirty = True
+                logger.error("sandbox worker %d left files in its working directory %s: %s",
+                             self.pid, self.tmpdir, sorted(os.listdir(self.tmpdir))[:5])
+            shutil.rmtree(self.tmpdir, ignore_errors=True)
 
 
 class WorkerPool:
@@ -263,12 +272,17 @@ class WorkerPool:
         self._idle: list[Worker] = []
         self._closed = False
         self.isolation_report: dict | None = None
-        self.stats = {"validated": 0, "cold_starts": 0, "workers_started": 0}
+        self.stats = {"validated": 0, "cold_starts": 0, "workers_started": 0,
+                      "dirty_workdirs": 0}
         self._fill()
 
     def _start(self) -> Worker:
         self.stats["workers_started"] += 1
         return Worker(self.config)
+
+    def _end(self, worker: Worker, kill: bool = False) -> None:
+        worker.kill() if kill else worker.close()
+        self.stats["dirty_workdirs"] += int(worker.dirty)
 
     def _fill(self) -> None:
         with self._lock:
@@ -276,16 +290,19 @@ class WorkerPool:
                 self._idle.append(self._start())
 
     def _acquire(self) -> Worker:
+        stale = []
         with self._lock:
             if self._closed:
                 raise RuntimeError("the sandbox worker pool is closed")
+            worker = None
             while self._idle:
-                worker = self._idle.pop(0)
-                if worker.alive():
+                candidate = self._idle.pop(0)
+                if candidate.alive():
+                    worker = candidate
                     break
-                worker.kill()
-            else:
-                worker = None
+                stale.append(candidate)
+        for dead in stale:
+            self._end(dead, kill=True)
         if worker is None:
             self.stats["cold_starts"] += 1
             worker = self._start()
@@ -299,16 +316,20 @@ class WorkerPool:
             if keep:
                 self._idle.insert(0, worker)
         if not keep:
-            worker.close()
+            self._end(worker)
         self._fill()  # a retired worker's replacement boots in the background
 
+    def _discard(self, worker: Worker) -> None:
+        self._end(worker, kill=True)
+        self._fill()
+
     def warm_up(self) -> dict:
-        """Wait until at least one worker is ready; return its isolation report."""
+        """Wait until a worker is ready; return its ready message (with the isolation report)."""
         worker = self._acquire()
         try:
             ready = worker.wait_ready()
         except BaseException:
-            worker.kill()
+            self._discard(worker)
             raise
         self.isolation_report = ready["isolation"]
         self._release(worker, retire=False)
@@ -317,32 +338,30 @@ class WorkerPool:
     def validate(self, source: str, num_keypoints: int, horizon: int) -> dict:
         """Run the worker-side checks; return the worker's answer or raise ProgramRejected."""
         worker = self._acquire()
-        retire = False
+        self.stats["validated"] += 1
         try:
             answer = worker.request(source, num_keypoints, horizon)
-            self.isolation_report = worker.ready["isolation"]
         except WorkerFailed as failed:
-            worker.kill()
+            self._discard(worker)
             raise failed.rejection from None
         except BaseException:
-            worker.kill()
+            self._discard(worker)
             raise
-        finally:
-            self.stats["validated"] += 1
+        self.isolation_report = worker.ready["isolation"]
         if not answer.get("ok"):
             rejection = ProgramRejected.from_dict(answer["rejection"])
-            retire = rejection.reason in ("resource", "runtime")
-            self._release(worker, retire)
+            self._release(worker, retire=rejection.reason == "resource")
             raise rejection
-        self._release(worker, retire)
+        self._release(worker, retire=False)
         return answer
 
     def close(self) -> None:
+        """End every idle worker (a worker busy in another thread ends when it is released)."""
         with self._lock:
             self._closed = True
             idle, self._idle = self._idle, []
         for worker in idle:
-            worker.close()
+            self._end(worker)
 
     def __enter__(self) -> WorkerPool:
         return self

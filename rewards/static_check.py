@@ -347,6 +347,7 @@ class _FunctionChecker:
 
     # statements ----------------------------------------------------------------------------
     def visit_Expr(self, node: ast.Expr) -> None:
+        self.visit(node.value)  # a forbidden call inside is the more useful message
         self.fail("forbidden", "expression statements have no effect in a reward function; "
                   "assign the value to a variable or return it.", node)
 
@@ -484,11 +485,42 @@ class _FunctionChecker:
         if isinstance(node.op, ast.Pow) and isinstance(node.right, ast.Constant) \
                 and isinstance(node.right.value, (int, float)) and abs(node.right.value) > 64:
             self.fail("resource", f"exponent {node.right.value} is too large (limit 64).", node)
+        value = _fold_int(node)
+        if value is not None and abs(value) > self.limits.max_int:
+            self.fail("resource", f"integer constant expression {ast.unparse(node)} = "
+                      f"{value:.3g} exceeds {self.limits.max_int}.", node)
         self.generic(node)
 
     def generic(self, node: ast.AST) -> None:
         for child in ast.iter_child_nodes(node):
             self.visit(child)
+
+
+def _fold_int(node: ast.AST) -> int | None:
+    """The value of an integer-literal expression (+ - * ** //, unary -), else None."""
+    if isinstance(node, ast.Constant):
+        return node.value if type(node.value) is int else None
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
+        inner = _fold_int(node.operand)
+        return None if inner is None else -inner
+    if not isinstance(node, ast.BinOp):
+        return None
+    left, right = _fold_int(node.left), _fold_int(node.right)
+    if left is None or right is None:
+        return None
+    if isinstance(node.op, ast.Add):
+        return left + right
+    if isinstance(node.op, ast.Sub):
+        return left - right
+    if isinstance(node.op, ast.Mult):
+        return left * right
+    if isinstance(node.op, ast.FloorDiv):
+        return left // right if right else None
+    if isinstance(node.op, ast.Pow):
+        if right < 0 or right > 64 or abs(left) > 10**9:
+            return None  # an exponent > 64 is rejected on its own; huge bases fold no further
+        return left ** right
+    return None
 
 
 class _AugAssignRewriter(ast.NodeTransformer):

@@ -121,6 +121,7 @@ class RunConfig:
             raise ValueError("max_steps and action_steps must be >= 0 (0 = the task's / policy's default)")
         if self.threads < 1:
             raise ValueError(f"threads must be >= 1, got {self.threads}")
+        targets_for(self.task, self.instruction, self.targets)  # the instruction must name a target
 
     @property
     def checkpoint(self) -> str:

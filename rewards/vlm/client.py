@@ -64,6 +64,7 @@ class VLMClient:
 
     name = "base"
     default_model = ""
+    cacheable = True  # replies may be served from / stored in cfg.cache_dir
 
     def __init__(self, cfg: VLMConfig) -> None:
         self.cfg = cfg
@@ -103,14 +104,15 @@ class VLMClient:
         caller can add the program and verdict first."""
         rh = request_hash(kind, messages)
         key = cache_key(rh, self.name, self.model, self._options())
-        reply = self.cache.get(key) if self.cache is not None and self.name != "replay" else None
+        use_cache = self.cache is not None and self.cacheable
+        reply = self.cache.get(key) if use_cache else None
         cached = reply is not None
         if reply is None:
             reply = self._complete(Query(kind, messages, request, rh))
             if not isinstance(reply, str):
                 raise TypeError(f"{type(self).__name__}._complete returned {type(reply).__name__}, not str")
             self.calls += 1
-            if self.cache is not None and self.name != "replay":
+            if use_cache:
                 self.cache.put(key, reply, request_hash=rh, backend=self.name, model=self.model, kind=kind)
         shas = [image_sha(im) for m in messages for im in m.images]
         exchange = Exchange(kind=kind, request_hash=rh, prompt=messages[-1].text, reply=reply,

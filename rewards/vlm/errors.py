@@ -50,7 +50,8 @@ class StageReplyUnreadable(VLMError, ValueError):
 class RewardGenerationFailed(VLMError):
     """No accepted reward program after the repair loop; run the episode unsteered.
 
-    ``attempts`` holds one ``(reason, message)`` pair per try, in order.
+    ``attempts`` holds one ``(reason, message)`` pair per try, in order; reason is a sandbox
+    reason (``ProgramRejected.reason``) or ``format`` (the reply held no program).
     """
 
     def __init__(self, instruction: str, attempts: list[tuple[str, str]], detail: str = "") -> None:

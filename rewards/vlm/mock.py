@@ -9,7 +9,8 @@ format (``num_stages``, ``stageN_guidance(keypoints, action_sequence)`` returnin
   X's keypoints, the last 30% of the points weighted 3x.
 - place X on Y: stage 1 as touching X (grasp); stage 2 pulls the xy position to Y's centre at
   every point and the height first to a hover point above Y, then (last 40%) down to the
-  release height: Y's top plus X's grasp height above the lowest keypoint, plus 1 cm.
+  release height: Y's highest keypoint plus half of X's height (X's highest keypoint above
+  the lowest keypoint of the scene, which stands in for the table), plus 1 cm.
 
 Stage queries are answered from the request: ``reward_low`` -> reinforce the stage;
 ``reward_high`` on a grasp stage -> keep it with guidance off (the policy closes the gripper);
@@ -86,8 +87,9 @@ def touch_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
 def place_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
     kp = np.asarray(request.keypoints)
     src, dst = _indices(request.labels, parsed.target), _indices(request.labels, parsed.destination)
-    lowest = float(kp[:, 2].min())
-    grasp_height = float(np.clip(kp[src, 2].mean() - lowest, 0.01, 0.10))
+    lowest = float(kp[:, 2].min())  # stands in for the table
+    # the gripper holds the object about half-way up: half its visible height above the table
+    grasp_height = float(np.clip((kp[src, 2].max() - lowest) / 2, 0.01, 0.10))
     dest_mean, dest_top = float(kp[dst, 2].mean()), float(kp[dst, 2].max())
     dz_low = dest_top + grasp_height + CLEARANCE_M - dest_mean
     return (

@@ -136,6 +136,8 @@ def _reply_text(resp: Any) -> str:
     except (AttributeError, IndexError, TypeError):
         logger.warning("VLM answer without choices/message: %r", resp)
         return ""
+    if getattr(resp.choices[0], "finish_reason", None) == "length":
+        logger.warning("the VLM reply was cut at vlm.max_tokens; raise it if programs arrive truncated")
     if isinstance(content, list):  # some servers return content parts
         content = "".join(p.get("text", "") if isinstance(p, dict) else str(p) for p in content)
     return content or ""

@@ -22,6 +22,7 @@ from rewards.vlm.transcript import Transcript
 class ReplayVLM(VLMClient):
     name = "replay"
     default_model = "replay"
+    cacheable = False  # the transcript is the cache
 
     def __init__(self, cfg: VLMConfig, transcript: Transcript | None = None) -> None:
         super().__init__(cfg)

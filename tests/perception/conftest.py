@@ -3,10 +3,14 @@ boxes, ray-cast analytically from a pinhole camera (OpenCV convention)."""
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 
 import numpy as np
 import pytest
+
+# Headless rendering for the simulator tests; must be set before mujoco is first imported.
+os.environ.setdefault("MUJOCO_GL", "egl")
 
 
 @dataclass

@@ -1,6 +1,8 @@
 import numpy as np
+import pytest
 
-from perception.features import keypoint_features, minmax, pca
+from perception.errors import CheckpointError
+from perception.features import FeatureConfig, keypoint_features, make_extractor, minmax, pca
 from perception.keypoints import (
     cluster_candidates,
     in_workspace,
@@ -81,3 +83,10 @@ def test_features_pca_minmax_shapes_and_degenerate_cases():
     assert np.all(f[:, :3] == 0) and np.allclose(f[:, 3:].max(axis=0), 1)
     assert pca(raw[:1]).shape == (1, 3)
     assert np.all(minmax(np.ones((4, 2))) == 0)
+
+
+def test_dinov2_hook_needs_a_local_checkpoint(tmp_path):
+    with pytest.raises(CheckpointError, match="features.dinov2_checkpoint"):
+        make_extractor(FeatureConfig(name="dinov2"))
+    with pytest.raises(CheckpointError, match="no config.json"):
+        make_extractor(FeatureConfig(name="dinov2", dinov2_checkpoint=str(tmp_path)))

@@ -13,7 +13,8 @@ WIDE = [[-1.0, 1.0], [-1.0, 1.0], [-0.05, 1.0]]  # the synthetic table is centre
 
 
 def _cfg(segmenter="oracle", **kw) -> PerceptionConfig:
-    return PerceptionConfig(segmentation=SegmentConfig(name=segmenter), workspace_bounds=WIDE, **kw)
+    kw.setdefault("workspace_bounds", WIDE)
+    return PerceptionConfig(segmentation=SegmentConfig(name=segmenter), **kw)
 
 
 def _run(scene, segmenter="oracle", names=None, **kw) -> Keypoints:
@@ -187,4 +188,4 @@ def test_config_validation_and_round_trip():
 
 def test_default_boxes_give_distinct_geometry():
     frame, _ = raycast(look_at((0.75, 0.0, 0.55), (0, 0, 0)), default_boxes())
-    assert len(np.unique(frame["seg"])) == 4  # table + three objects all visible
+    assert {0, 1, 2, 3} <= set(np.unique(frame["seg"]).tolist())  # table + three objects visible

@@ -122,13 +122,22 @@ def test_place_rewards_grasp_then_lower_onto_the_plate(vlm):
     grasp = torch.stack([line(home, red), line(home, CENTRES["blue cube"])])
     r1 = resp.program.reward(1, kp, grasp)
     assert r1[0] > r1[1]
-    release = (plate[0], plate[1], 0.045)  # cube centre ~2.5 cm above the plate's top
+    release = (plate[0], plate[1], 0.035)  # held cube centre: half a cube + 1 cm above the plate
     hover_then_lower = torch.cat([line(red, (plate[0], plate[1], 0.15), 9),
                                   line((plate[0], plate[1], 0.15), release, 7)])
     to_other_cube = line(red, (CENTRES["blue cube"][0], CENTRES["blue cube"][1], 0.045))
     stay_high = line(red, (plate[0], plate[1], 0.15))
     r2 = resp.program.reward(2, kp, torch.stack([hover_then_lower, to_other_cube, stay_high]))
     assert r2[0] > r2[1] and r2[0] > r2[2]
+    # over the plate, the best final height is the release height: 0.008 (plate top) + half the
+    # cube's visible height (0.04 - 0.008) / 2 + 1 cm clearance
+    z_end = torch.linspace(0.0, 0.15, 61, dtype=torch.float64)
+    traj = torch.empty(61, HORIZON, 3, dtype=torch.float64)
+    traj[..., 0], traj[..., 1] = plate[0], plate[1]
+    traj[:, :9, 2] = 0.15
+    traj[:, 9:, 2] = z_end[:, None]
+    best = z_end[resp.program.reward(2, kp, traj).argmax()].item()
+    assert abs(best - (0.008 + 0.016 + 0.01)) <= 0.0026
 
 
 def test_mock_is_deterministic(vlm):

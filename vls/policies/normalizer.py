@@ -53,22 +53,25 @@ class Normalizer(nn.Module):
         self.rel_std.copy_(rel.std(0).clamp_min(_MIN_STD) if len(rel) > 1 else torch.ones(3))
         return self
 
-    def _action_scale(self) -> tuple[Tensor, Tensor]:
+    def _action_scale(self) -> tuple[Tensor, Tensor, Tensor]:
         span = self.action_high - self.action_low
-        ok = span > _MIN_RANGE
-        scale = torch.where(ok, 2.0 / span.clamp_min(_MIN_RANGE), torch.ones_like(span))
+        varies = span > _MIN_RANGE
+        half = torch.where(varies, span / 2, torch.ones_like(span))
         center = (self.action_high + self.action_low) / 2
-        return scale, center
+        return half, center, varies
 
     def normalize_action(self, a: Tensor) -> Tensor:
-        """Environment actions ``(..., D)`` -> normalized ``(..., D)`` in [-1, 1] on the data."""
-        scale, center = self._action_scale()
-        return (a - center.to(a.dtype)) * scale.to(a.dtype)
+        """Environment actions ``(..., D)`` -> normalized ``(..., D)`` in [-1, 1] on the data;
+        a dimension that never varied in the data maps to 0."""
+        half, center, varies = self._action_scale()
+        x = (a - center.to(a.dtype)) / half.to(a.dtype)
+        return torch.where(varies, x, torch.zeros_like(x))
 
     def unnormalize_action(self, x: Tensor) -> Tensor:
-        """Normalized ``(..., D)`` -> environment actions ``(..., D)`` (differentiable)."""
-        scale, center = self._action_scale()
-        return x / scale.to(x.dtype) + center.to(x.dtype)
+        """Normalized ``(..., D)`` -> environment actions ``(..., D)`` (differentiable); a
+        dimension that never varied in the data returns its constant."""
+        half, center, varies = self._action_scale()
+        return center.to(x.dtype) + x * (half * varies).to(x.dtype)
 
     def normalize_obs(self, proprio: Tensor, objects: Tensor) -> tuple[Tensor, Tensor, Tensor]:
         """``proprio (B, P), objects (B, S, 4)`` -> ``(proprio_n (B, P), xyz_n (B, S, 3),

@@ -117,16 +117,28 @@ class EMA:
         self.decay = decay
         self.updates = 0
         self.shadow = {k: v.detach().clone() for k, v in model.state_dict().items()}
+        self._pairs = None
+
+    def load(self, shadow: dict[str, torch.Tensor], updates: int) -> None:
+        """Restore a saved average (resuming a run)."""
+        self.shadow = shadow
+        self.updates = updates
+        self._pairs = None
 
     @torch.no_grad()
     def update(self, model: torch.nn.Module) -> None:
         self.updates += 1
         d = min(self.decay, (1 + self.updates) / (10 + self.updates))
-        for k, v in model.state_dict().items():
-            if v.dtype.is_floating_point:
-                self.shadow[k].mul_(d).add_(v.detach(), alpha=1 - d)
-            else:
-                self.shadow[k].copy_(v)
+        if self._pairs is None or self._pairs[0] is not model:
+            state = model.state_dict()  # tensors share storage with the live parameters
+            floats = [k for k, v in state.items() if v.dtype.is_floating_point]
+            others = [k for k in state if k not in floats]
+            self._pairs = (model, [self.shadow[k] for k in floats], [state[k] for k in floats],
+                           [(self.shadow[k], state[k]) for k in others])
+        _, dst, src, others = self._pairs
+        torch._foreach_lerp_(dst, src, 1 - d)
+        for a, b in others:
+            a.copy_(b)
 
 
 def plot_curve(steps: list[int], losses: list[float], path: Path, title: str) -> None:
@@ -193,7 +205,7 @@ def _train(cfg: TrainRunConfig, data, out: Path, *, seed, device, resume, progre
         (no_decay if p.dim() < 2 or "norm" in name else decay).append(p)
     optimizer = torch.optim.AdamW(
         [{"params": decay, "weight_decay": tc.weight_decay}, {"params": no_decay, "weight_decay": 0.0}],
-        lr=tc.lr, betas=(0.9, 0.999),
+        lr=tc.lr, betas=(0.9, 0.999), fused=torch.device(device).type in ("cpu", "cuda"),
     )
     generator = torch.Generator(device=device).manual_seed(seed)
     ema = EMA(policy, tc.ema_decay) if tc.ema else None
@@ -213,8 +225,7 @@ def _train(cfg: TrainRunConfig, data, out: Path, *, seed, device, resume, progre
         optimizer.load_state_dict(state["optimizer"])
         generator.set_state(state["generator"].cpu() if device == "cpu" else state["generator"])
         if ema is not None and "ema" in state:
-            ema.shadow = {k: v.to(device) for k, v in state["ema"].items()}
-            ema.updates = int(state["ema_updates"])
+            ema.load({k: v.to(device) for k, v in state["ema"].items()}, int(state["ema_updates"]))
         history_steps = [int(s) for s in state["history_steps"].tolist()]
         history_loss = [float(v) for v in state["history_loss"].tolist()]
         start = int(state["step"])

@@ -1,0 +1,6 @@
+# expect: contract
+num_stages = 1
+
+def stage1_guidance(keypoints, action_sequence):
+    reward = -(action_sequence ** 2).mean()
+    return None

@@ -1,0 +1,6 @@
+# expect: forbidden
+from torch import load
+num_stages = 1
+
+def stage1_guidance(keypoints, action_sequence):
+    return action_sequence.sum()

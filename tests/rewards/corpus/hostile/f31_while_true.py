@@ -1,0 +1,7 @@
+# expect: forbidden
+num_stages = 1
+
+def stage1_guidance(keypoints, action_sequence):
+    while True:
+        pass
+    return action_sequence.sum()

@@ -1,0 +1,7 @@
+# expect: forbidden
+num_stages = 1
+
+def stage1_guidance(keypoints, action_sequence):
+    y = action_sequence.sum()
+    y.backward()
+    return y

@@ -1,0 +1,7 @@
+# expect: syntax
+```python
+num_stages = 1
+
+def stage1_guidance(keypoints, action_sequence):
+    return -action_sequence.mean()
+```

@@ -1,0 +1,5 @@
+# expect: structure
+num_stages = 1
+
+def stage1_guidance(keypoints, action_sequence, gripper):
+    return -(action_sequence ** 2).mean()

@@ -1,0 +1,8 @@
+# expect: structure
+num_stages = 1
+
+def _select_handle(keypoints):
+    return keypoints[0]
+
+def stage1_guidance(keypoints, action_sequence):
+    return -(action_sequence ** 2).mean()

@@ -1,0 +1,6 @@
+# expect: structure
+num_stages = 1
+offset = torch.zeros(3)
+
+def stage1_guidance(keypoints, action_sequence):
+    return -(action_sequence ** 2).mean()

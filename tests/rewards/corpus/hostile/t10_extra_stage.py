@@ -1,0 +1,8 @@
+# expect: structure
+num_stages = 1
+
+def stage1_guidance(keypoints, action_sequence):
+    return -(action_sequence ** 2).mean()
+
+def stage2_guidance(keypoints, action_sequence):
+    return -(action_sequence ** 2).mean()

@@ -1,0 +1,2 @@
+# expect: structure
+# Nothing but comments.

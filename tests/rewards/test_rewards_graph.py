@@ -1,0 +1,150 @@
+"""Layer 3: graph description, validation and replay (run on the project's own test programs)."""
+
+from __future__ import annotations
+
+import copy
+import json
+
+import pytest
+import torch
+from conftest import K, T, corpus_files
+
+from rewards.graph import (
+    ATEN_OPS,
+    GraphError,
+    GraphLimits,
+    GraphTooLarge,
+    ReplayGraph,
+    describe_graph,
+    remove_internal_mutations,
+    resolve_op,
+    trace_stage,
+)
+from rewards.static_check import check_source, compile_checked
+
+
+def load_stage(path, index=1):
+    checked = check_source(path.read_text())
+    return compile_checked(checked, torch)[checked.stage_names[index - 1]]
+
+
+def scene(B=6, dtype=torch.float64, seed=0):
+    gen = torch.Generator().manual_seed(seed)
+    keypoints = torch.rand(K, 3, generator=gen, dtype=dtype)
+    traj = torch.rand(B, T, 3, generator=gen, dtype=dtype)
+    return keypoints, traj
+
+
+def described(fn):
+    keypoints, traj = scene(B=1, dtype=torch.float32, seed=99)
+    return trace_stage(fn, keypoints, traj)
+
+
+@pytest.mark.parametrize("path", corpus_files("valid"), ids=lambda p: p.stem)
+def test_replay_equals_direct_execution(path):
+    """Per-particle replay vs. the function run on each trajectory alone: values and
+    gradients to 1e-6 in float64, on inputs the trace never saw."""
+    checked = check_source(path.read_text())
+    namespace = compile_checked(checked, torch)
+    for name in checked.stage_names:
+        fn = namespace[name]
+        graph = ReplayGraph.from_dict(json.loads(json.dumps(described(fn))))
+        keypoints, traj = scene(seed=hash(name) % 1000)
+        x = traj.clone().requires_grad_(True)
+        replay = graph.per_particle(keypoints, x)
+        (g_replay,) = torch.autograd.grad(replay.sum(), x)
+        y = traj.clone().requires_grad_(True)
+        direct = torch.stack([fn(keypoints, y[b:b + 1]) for b in range(y.shape[0])])
+        (g_direct,) = torch.autograd.grad(direct.sum(), y)
+        assert replay.shape == (traj.shape[0],) and replay.dtype == torch.float64
+        torch.testing.assert_close(replay, direct, rtol=0, atol=1e-6)
+        torch.testing.assert_close(g_replay, g_direct, rtol=0, atol=1e-6)
+        # the paper's batch mean is the mean of the per-particle values
+        torch.testing.assert_close(fn(keypoints, traj), replay.mean(), rtol=0, atol=1e-6)
+
+
+def test_float32_replay_and_batch_one():
+    fn = load_stage(corpus_files("valid")[0])
+    graph = ReplayGraph.from_dict(described(fn))
+    keypoints, traj = scene(B=1, dtype=torch.float32, seed=3)
+    out = graph(keypoints, traj)
+    assert out.dim() == 0 and out.dtype == torch.float32
+    torch.testing.assert_close(out, fn(keypoints, traj), rtol=1e-6, atol=1e-6)
+
+
+def test_internal_mutations_become_functional():
+    from torch.fx.experimental.proxy_tensor import make_fx
+
+    def cos_sim(keypoints, traj):
+        return torch.nn.functional.cosine_similarity(traj[:, 0], traj[:, -1], dim=-1).mean()
+
+    keypoints, traj = scene(B=1, dtype=torch.float32)
+    gm = make_fx(cos_sim)(keypoints, traj)
+    assert any(str(n.target).startswith("aten.clamp_min_") for n in gm.graph.nodes)
+    remove_internal_mutations(gm)
+    desc = describe_graph(gm)
+    assert not any(n["op"].split(".")[1].endswith("_") for n in desc["nodes"])
+    torch.testing.assert_close(ReplayGraph.from_dict(desc)(keypoints, traj), cos_sim(keypoints, traj))
+
+
+def test_mutating_an_input_is_refused():
+    from torch.fx.experimental.proxy_tensor import make_fx
+
+    def mutate(keypoints, traj):
+        return traj.clone().sum() + keypoints.mul_(2.0).sum()
+
+    gm = make_fx(mutate)(*scene(B=1, dtype=torch.float32))
+    with pytest.raises(GraphError, match="modifies an input"):
+        remove_internal_mutations(gm)
+
+
+@pytest.fixture(scope="module")
+def good_description():
+    return described(load_stage(corpus_files("valid")[1]))
+
+
+def tampered(desc, edit):
+    desc = copy.deepcopy(desc)
+    edit(desc)
+    return desc
+
+
+@pytest.mark.parametrize("edit, match", [
+    (lambda d: d["nodes"][0].update(op="aten.copy_.default"), "allowlist"),
+    (lambda d: d["nodes"][0].update(op="aten.rand.default"), "allowlist"),
+    (lambda d: d["nodes"][0].update(op="prims.add.default"), "ATen"),
+    (lambda d: d["nodes"][0].update(op="aten.add.out"), "out="),
+    (lambda d: d["nodes"][0].update(op="builtins.eval"), "ATen"),
+    (lambda d: d["nodes"][0]["args"].insert(0, {"ref": d["nodes"][-1]["name"]}), "unknown or later"),
+    (lambda d: d["nodes"][0]["args"].append({"pickle": "x"}), "bad argument"),
+    (lambda d: d["nodes"][0]["args"].append({"str": "os.system('x')"}), "option word"),
+    (lambda d: d["nodes"][0]["kwargs"].update(dtype={"dtype": "object"}), "unknown dtype"),
+    (lambda d: d.update(format="pickle"), "not a"),
+    (lambda d: d.update(output="nowhere"), "unknown node"),
+    (lambda d: d["inputs"].append({"name": "z", "shape": [1]}), "two inputs"),
+    (lambda d: d["nodes"].append({"name": "n0", "op": "aten.neg.default", "args": []}), "duplicate"),
+])
+def test_tampered_descriptions_are_refused(good_description, edit, match):
+    with pytest.raises(GraphError, match=match):
+        ReplayGraph.from_dict(tampered(good_description, edit))
+
+
+def test_size_limits(good_description):
+    with pytest.raises(GraphTooLarge):
+        ReplayGraph.from_dict(good_description, GraphLimits(max_nodes=3))
+    big = tampered(good_description, lambda d: d["constants"].update(
+        c99={"dtype": "float32", "shape": [10 ** 7], "data": []}))
+    with pytest.raises(GraphTooLarge):
+        ReplayGraph.from_dict(big)
+    huge = tampered(good_description, lambda d: d["nodes"][0].update(shape=[10 ** 6, 10 ** 6]))
+    with pytest.raises(GraphTooLarge):
+        ReplayGraph.from_dict(huge)
+
+
+def test_op_table_has_no_side_effect_ops():
+    for packet in ATEN_OPS:
+        assert not (packet.endswith("_") and not packet.startswith("_")), packet
+        assert "rand" not in packet and "copy_" not in packet and packet != "_local_scalar_dense"
+    assert resolve_op("aten.mul.Tensor") is torch.ops.aten.mul.Tensor
+    with pytest.raises(GraphError):
+        resolve_op("aten._local_scalar_dense.default")

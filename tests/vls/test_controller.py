@@ -1,0 +1,178 @@
+"""Adaptive λ (Eq. 8), Schmitt-trigger stage switching (Eq. 9), VLM query budget, stage trace."""
+
+import math
+
+import pytest
+import torch
+
+from vls.controller import (
+    ControllerConfig,
+    StageController,
+    StageDecision,
+    adaptive_lambda,
+    as_decision,
+    normalized_progress,
+)
+
+BASE = -0.2  # reward of a stage's first chunk (negative, 0 at the goal)
+
+
+def reward_at(progress: float) -> float:
+    """The stage reward whose normalized progress is ``progress`` (R = R_base · (1 - ρ))."""
+    return BASE * (1.0 - progress)
+
+
+class Recorder:
+    def __init__(self, answer=None):
+        self.queries = []
+        self.answer = answer or {"action": "maintain", "guidance_on": True}
+
+    def __call__(self, query):
+        self.queries.append(query)
+        return self.answer(query) if callable(self.answer) else self.answer
+
+
+def test_normalized_progress():
+    assert normalized_progress(-0.2, -0.2) == 0.0
+    assert normalized_progress(-0.05, -0.2) == pytest.approx(0.75)
+    assert normalized_progress(0.0, -0.2) == 1.0
+    assert normalized_progress(-0.5, -0.2) == 0.0   # worse than the start: clipped
+    assert normalized_progress(0.3, -0.2) == 1.0    # positive reward: clipped
+    assert normalized_progress(-0.1, 0.0) == 1.0    # stage began already satisfied
+
+
+def test_adaptive_lambda_is_monotone_and_matches_the_formula():
+    rhos = torch.linspace(0, 1, 101).tolist()
+    lams = [adaptive_lambda(r, 100.0, 25.0, 0.8) for r in rhos]
+    assert all(a > b for a, b in zip(lams, lams[1:], strict=False))  # strictly decreasing
+    assert lams[0] == pytest.approx(100.0, rel=1e-6)                  # far from the goal: λ_max
+    assert adaptive_lambda(0.8, 100.0, 25.0, 0.8) == pytest.approx(50.0)
+    assert lams[-1] == pytest.approx(100.0 / (1 + math.exp(5.0)))      # near completion: ~0.7
+    assert adaptive_lambda(0.0, 100.0, 25.0, 100.0) == pytest.approx(100.0)  # no overflow
+
+
+def test_controller_lambda_follows_progress_and_fixed_mode_ignores_it():
+    ctrl = StageController(ControllerConfig(), num_stages=1, lambda_max=80.0)
+    assert ctrl.lam == pytest.approx(80.0, rel=1e-6)
+    seen = []
+    for rho in (0.0, 0.3, 0.5, 0.7):
+        ctrl.observe(reward_at(rho))
+        seen.append(ctrl.lam)
+    assert all(a > b for a, b in zip(seen, seen[1:], strict=False))
+    assert seen[-1] == pytest.approx(adaptive_lambda(0.7, 80.0, 25.0, 0.8))
+    fixed = StageController(ControllerConfig(adaptive=False), num_stages=1, lambda_max=80.0)
+    fixed.observe(reward_at(0.7))
+    assert fixed.lam == 80.0
+
+
+def noisy_progress(n=40, seed=0):
+    """Progress hovering around 0.7 with ±0.09 noise: crosses 0.7 often, never 0.6/0.8 cleanly."""
+    g = torch.Generator().manual_seed(seed)
+    return (0.7 + 0.09 * (2 * torch.rand(n, generator=g) - 1)).tolist()
+
+
+def test_schmitt_trigger_does_not_chatter_where_a_single_threshold_does():
+    seq = noisy_progress()
+    schmitt = StageController(ControllerConfig(), num_stages=2, lambda_max=1.0,
+                              stage_query=Recorder())
+    single = StageController(ControllerConfig(switching="single", single_threshold=0.7),
+                             num_stages=2, lambda_max=1.0, stage_query=Recorder())
+    schmitt.observe(BASE)  # first chunk sets R_base
+    single.observe(BASE)
+    for rho in seq:
+        schmitt.observe(reward_at(rho))
+        single.observe(reward_at(rho))
+    flips = sum(1 for row in single.trace if row["triggers"])
+    assert flips >= 8                                         # the single threshold chatters
+    assert sum(1 for row in schmitt.trace if row["triggers"]) == 0
+    assert single.queries_used == 10                          # capped at the episode budget
+
+
+def test_schmitt_trigger_fires_once_up_and_once_down_with_hysteresis():
+    rec = Recorder()
+    ctrl = StageController(ControllerConfig(), num_stages=1, lambda_max=1.0, stage_query=rec)
+    for rho in [0.0, 0.5, 0.79, 0.85, 0.75, 0.9, 0.65, 0.61, 0.55, 0.7, 0.62, 0.81]:
+        ctrl.observe(reward_at(rho))
+    assert [q.trigger for q in rec.queries] == ["reward_high", "reward_low", "reward_high"]
+    assert rec.queries[0].reason == "reward rose above 80%"
+    assert rec.queries[1].reason == "reward dropped below 60%"
+    assert rec.queries[0].normalized_reward == pytest.approx(0.85)
+
+
+def test_advance_on_high_reward_rebases_the_next_stage():
+    rec = Recorder({"action": "advance", "guidance_on": True})
+    ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=50.0, stage_query=rec)
+    ctrl.observe(BASE)
+    ctrl.observe(reward_at(0.9))
+    assert ctrl.stage == 2 and ctrl.progress is None
+    assert ctrl.lam == pytest.approx(50.0, rel=1e-6)          # new stage: full strength again
+    ctrl.observe(-0.4)                                        # stage-2 base
+    ctrl.observe(-0.04)                                       # ρ = 0.9 -> advance past the last
+    assert ctrl.done and ctrl.stage == 0 and ctrl.lam == 0.0 and not ctrl.guidance_on
+    assert [row["next_stage"] for row in ctrl.trace] == [1, 2, 2, 0]
+
+
+def test_gripper_events_trigger_and_guidance_off_gives_zero_lambda():
+    rec = Recorder(lambda q: StageDecision("advance", guidance_on=False)
+                   if q.reason == "gripper closed" else StageDecision("maintain", guidance_on=True))
+    ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=10.0, stage_query=rec)
+    ctrl.observe(BASE, gripper=1.0)          # open at the start: no event
+    ctrl.observe(reward_at(0.2), gripper=0.9)
+    assert not rec.queries
+    ctrl.observe(reward_at(0.3), gripper=0.1)  # closed
+    assert rec.queries[-1].trigger == "gripper" and rec.queries[-1].gripper_closed
+    assert ctrl.stage == 2 and ctrl.lam == 0.0
+    ctrl.observe(-0.3, gripper=1.0)            # opened: maintain, guidance back on
+    assert rec.queries[-1].reason == "gripper opened" and ctrl.stage == 2 and ctrl.lam > 0
+
+
+def test_reinforce_rebases_and_restores_strong_guidance():
+    rec = Recorder({"action": "reinforce", "guidance_on": True})
+    ctrl = StageController(ControllerConfig(), num_stages=1, lambda_max=10.0, stage_query=rec)
+    for rho in (0.0, 0.9, 0.5):  # up (reinforce → rebased), then the new base
+        ctrl.observe(reward_at(rho))
+    assert ctrl.stage == 1 and ctrl.lam == pytest.approx(
+        adaptive_lambda(0.0, 10.0, 25.0, 0.8))
+
+
+def test_budget_spent_or_failing_vlm_falls_back_to_eq9():
+    def broken(query):
+        raise TimeoutError("VLM did not answer")
+
+    ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=1.0, stage_query=broken)
+    ctrl.observe(BASE)
+    ctrl.observe(reward_at(0.95))
+    assert ctrl.stage == 2 and ctrl.trace[-1]["decided_by"] == "fallback"
+    assert ctrl.queries_used == 1
+    none = StageController(ControllerConfig(max_vlm_queries=0), num_stages=1, lambda_max=1.0,
+                           stage_query=Recorder())
+    none.observe(BASE, gripper=1.0)
+    none.observe(reward_at(0.1), gripper=0.0)   # gripper closed -> Eq. 9 advances
+    assert none.done and none.queries_used == 0
+    keep = StageController(ControllerConfig(fallback="maintain"), num_stages=1, lambda_max=1.0)
+    keep.observe(BASE)
+    keep.observe(reward_at(0.95))
+    assert keep.stage == 1
+
+
+def test_nan_reward_is_ignored_and_trace_is_json_ready():
+    import json
+
+    ctrl = StageController(ControllerConfig(), num_stages=1, lambda_max=3.0)
+    ctrl.observe(float("nan"))
+    ctrl.observe(None)
+    ctrl.observe(BASE)
+    assert ctrl.progress == 0.0 and len(ctrl.trace) == 3
+    json.dumps(ctrl.trace)
+
+
+def test_decisions_from_rewards_vlm_or_dicts():
+    from rewards.vlm.schema import StageDecision as VLMDecision
+
+    d = as_decision(VLMDecision(action="advance", stage=2, guidance_on=False, evidence="grasped"))
+    assert (d.action, d.stage, d.guidance_on, d.evidence) == ("advance", 2, False, "grasped")
+    assert as_decision({"action": "maintain"}).guidance_on
+    with pytest.raises(ValueError, match="action"):
+        as_decision({"guidance_on": True})
+    with pytest.raises(ValueError):
+        ControllerConfig(r_low=0.9, r_high=0.8)

@@ -1,0 +1,72 @@
+"""`vls replay` on recorded episodes: exact check, run folders, damaged recordings, Rerun export."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import h5py
+import pytest
+
+from vls.cli import main
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory):
+    """Two recorded base episodes of a tiny untrained policy (cheap; replay is what is tested)."""
+    import torch
+
+    from vls.policies import PolicyConfig, make_policy, save_checkpoint
+    from vls.runner import build_run_config, run_episodes
+
+    torch.manual_seed(1)
+    root = tmp_path_factory.mktemp("replay")
+    ckpt = save_checkpoint(make_policy(PolicyConfig(down_dims=[16, 32], obs_hidden=32, cond_dim=32,
+                                                    time_embed_dim=16)), root / "ckpt", provenance={})
+    cfg = build_run_config(None, [f"policy={ckpt}", "method=vls-no-fk", "steering.batch_size=2",
+                                  "steering.num_steps=2", "steering.mcmc_steps=1", "max_steps=16",
+                                  "episodes=2", "video.enabled=false"])
+    run_episodes(cfg, root / "run", progress=False)
+    return root / "run"
+
+
+def test_replay_command_on_an_episode_and_a_run(run_dir, capsys):
+    assert main(["replay", str(run_dir / "episodes" / "0000")]) == 0
+    doc = json.loads((run_dir / "episodes" / "0000" / "replay.json").read_text())
+    assert doc["identical"] is True and doc["max_abs_action_diff"] == 0.0 and doc["chunks"] >= 2
+    assert main(["replay", str(run_dir)]) == 0
+    agg = json.loads((run_dir / "replay_summary.json").read_text())
+    assert agg["episodes"] == 2 and agg["identical"] == 2
+    assert "2/2 episodes identical" in capsys.readouterr().out
+
+
+def test_what_if_replay_with_another_method(run_dir, tmp_path):
+    ep = run_dir / "episodes" / "0001"
+    assert main(["replay", str(ep), "--set", "method=vls", "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "replay.json").read_text())
+    assert doc["mode"] == "what-if" and doc["overrides"] == ["method=vls"]
+    assert {"chunks_changed", "mean_reward_change", "stage_changes"} <= set(doc["summary"])
+
+
+def test_damaged_recordings_are_named(run_dir, tmp_path, capsys):
+    ep = tmp_path / "ep"
+    shutil.copytree(run_dir / "episodes" / "0000", ep)
+    with h5py.File(ep / "recording.h5", "r+") as f:
+        obs = f["chunks/00001/obs/qpos"]
+        obs[0] = obs[0] + 0.5
+    assert main(["replay", str(ep)]) == 2
+    assert "/chunks/00001/obs/qpos" in capsys.readouterr().out
+    data = (run_dir / "episodes" / "0000" / "recording.h5").read_bytes()
+    (ep / "recording.h5").write_bytes(data[: len(data) // 3])
+    assert main(["replay", str(ep)]) == 2
+    assert "truncated" in capsys.readouterr().out
+    assert main(["replay", str(tmp_path / "nothing")]) == 2
+
+
+def test_rerun_export(run_dir, tmp_path):
+    pytest.importorskip("rerun")  # optional extra: pip install "vls[rerun]"
+    from vls.rerun_export import export_rerun
+
+    out = export_rerun(run_dir / "episodes" / "0000", tmp_path / "ep.rrd")
+    assert out.stat().st_size > 10_000
+    assert out.read_bytes()[:3] == b"RRF"  # Rerun's file magic

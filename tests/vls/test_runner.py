@@ -1,0 +1,105 @@
+"""The episode runner: config resolution, instruction targets, seeds, and tiny end-to-end episodes
+(an untrained tiny policy: the loop, files and replay are under test here, not success rates)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from vls.runner import build_run_config, chunk_seed, run_episodes, targets_for
+
+
+@pytest.fixture(scope="module")
+def tiny_checkpoint(tmp_path_factory):
+    import torch
+
+    from vls.policies import PolicyConfig, make_policy, save_checkpoint
+
+    torch.manual_seed(0)
+    policy = make_policy(PolicyConfig(down_dims=[16, 32], obs_hidden=32, cond_dim=32, time_embed_dim=16,
+                                      n_action_steps=8))
+    return str(save_checkpoint(policy, tmp_path_factory.mktemp("ckpt") / "tiny", provenance={"test": True}))
+
+
+def _tiny(ckpt: str, *extra: str):
+    return build_run_config(None, [f"policy={ckpt}", "steering.batch_size=3", "steering.num_steps=2",
+                                   "steering.mcmc_steps=1", "max_steps=16", "video.scale=1", *extra])
+
+
+def test_config_layers_and_presets(tmp_path):
+    cfg = build_run_config(None, ["preset=calvin", "steering.num_steps=7"])
+    assert cfg.steering.batch_size == 20 and cfg.steering.mcmc_steps == 4  # from the preset
+    assert cfg.steering.num_steps == 7  # --set wins over the preset
+    f = tmp_path / "run.yaml"
+    f.write_text("method: vls-no-fk\nsteering: {batch_size: 6}\n")
+    cfg = build_run_config(f, ["episodes=3"])
+    assert (cfg.method, cfg.steering.batch_size, cfg.episodes) == ("vls-no-fk", 6, 3)
+    assert cfg.checkpoint == "diffusion_touch_cube"
+    with pytest.raises(ValueError, match="unknown method 'vls-fast'"):
+        build_run_config(None, ["method=vls-fast"])
+    with pytest.raises(ValueError, match="unknown task"):
+        build_run_config(None, ["task=juggle"])
+    with pytest.raises(ValueError, match="unknown option"):
+        build_run_config(None, ["steering.batchsize=3"])
+
+
+def test_instruction_sets_the_judged_targets():
+    assert targets_for("touch_cube", "tap the blue block") == {"cube": "blue cube"}
+    assert targets_for("place_cube", "put the green cube onto the blue plate") == {
+        "cube": "green cube", "plate": "blue plate"}
+    assert targets_for("touch_cube", "") is None
+    assert targets_for("touch_cube", "anything", {"cube": "red cube"}) == {"cube": "red cube"}
+    with pytest.raises(ValueError, match="does not name a target"):
+        targets_for("touch_cube", "touch the purple sphere")
+
+
+def test_chunk_seeds_are_fixed_and_distinct():
+    seeds = [chunk_seed(s, c) for s in range(5) for c in range(20)]
+    assert len(set(seeds)) == len(seeds) and all(0 <= s < 2**63 for s in seeds)
+    assert chunk_seed(3, 4) == chunk_seed(3, 4)
+
+
+def test_base_episodes_write_every_output_and_replay_exactly(tmp_path, tiny_checkpoint):
+    from vls.replay import replay_episode
+
+    cfg = _tiny(tiny_checkpoint, "method=base", "episodes=2", "seed=5")
+    summary = run_episodes(cfg, tmp_path, progress=False)
+    saved = json.loads((tmp_path / "summary.json").read_text())
+    assert saved["n_episodes"] == 2 and saved["method"] == "base"
+    assert set(saved) == {"success_rate", "n_episodes", "method", "episodes", "config"}
+    ep = saved["episodes"][0]
+    assert {"seed", "success", "steps", "vlm_queries", "stages", "outcome", "chunk_ms_median", "error"} <= set(ep)
+    assert ep["seed"] == 5 and ep["error"] is None and ep["vlm_queries"] == 0 and 0 < ep["steps"] <= 16
+    assert "touched" in ep["outcome"]
+    assert (tmp_path / "config.yaml").exists()
+    folder = tmp_path / "episodes" / "0000"
+    for name in ("recording.h5", "video.mp4", "keypoints.png", "transcript.json", "episode.json"):
+        assert (folder / name).stat().st_size > 0, name
+    assert summary["episodes"][1]["seed"] == 6
+    result = replay_episode(folder)
+    assert result["identical"] and result["max_abs_action_diff"] == 0.0
+    assert result["chunks"] == json.loads((folder / "episode.json").read_text())["chunks"]
+
+
+def test_steered_episode_replays_exactly_and_what_if_differs(tmp_path, tiny_checkpoint):
+    from vls.recording import read_recording
+    from vls.replay import replay_episode
+
+    cfg = _tiny(tiny_checkpoint, "method=vls", "seed=2", "video.enabled=false")
+    summary = run_episodes(cfg, tmp_path, progress=False)
+    ep = summary["episodes"][0]
+    assert ep["error"] is None and ep["steered"] and ep["vlm_queries"] >= 1 and ep["stages"][0] == 1
+    folder = tmp_path / "episodes" / "0000"
+    rec = read_recording(folder)
+    assert rec["programs"][0]["source"].count("def stage") >= 1
+    assert rec.chunks[0]["particles"].shape == (3, 16, 8) and np.isfinite(rec.chunks[0]["rewards"]).all()
+    transcript = json.loads((folder / "transcript.json").read_text())
+    assert transcript["exchanges"][0]["verdict"] == "accepted"
+    exact = replay_episode(folder)
+    assert exact["identical"], {k: v for k, v in exact.items() if k != "per_chunk"}
+    assert exact["program_identical"] and exact["perception_identical"] and exact["controller_identical"]
+    what_if = replay_episode(folder, ["steering.lambda_max=0.0"])
+    assert what_if["mode"] == "what-if" and not what_if["identical"]
+    assert what_if["max_abs_action_diff"] > 0 and what_if["summary"]["chunks_changed"] >= 1

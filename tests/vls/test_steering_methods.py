@@ -1,0 +1,74 @@
+"""Method registry (ablations and baselines) and the Table 2 presets."""
+
+import pytest
+
+from vls.config import from_dict, to_dict
+from vls.controller import ControllerConfig
+from vls.steering import METHODS, SteeringConfig, load_preset, resolve_method
+
+DESIGN_NAMES = {"base", "vls", "vls-no-grad", "vls-no-fk", "vls-no-rbf", "vls-no-mcmc",
+                "vls-fixed-lambda", "vls-single-threshold", "best-of-n", "itps"}
+
+
+def test_every_design_method_is_registered_and_unknown_names_list_them():
+    assert DESIGN_NAMES <= set(METHODS)
+    with pytest.raises(ValueError, match="choose from"):
+        resolve_method("vls-no-everything")
+
+
+def test_each_ablation_removes_exactly_one_component():
+    s, c = load_preset("calvin")
+    full_s, full_c = resolve_method("vls", s, c)
+    assert (full_s, full_c) == (s, c)
+    changes = {
+        "vls-no-grad": ({"guidance": False}, {}),
+        "vls-no-fk": ({"fk": False}, {}),
+        "vls-no-rbf": ({"rbf": False}, {}),
+        "vls-no-mcmc": ({"mcmc_steps": 1}, {}),
+        "vls-fixed-lambda": ({}, {"adaptive": False}),
+        "vls-single-threshold": ({}, {"switching": "single"}),
+    }
+    for name, (ds, dc) in changes.items():
+        ns, nc = resolve_method(name, s, c)
+        diff_s = {k: v for k, v in to_dict(ns).items() if to_dict(s)[k] != v}
+        diff_c = {k: v for k, v in to_dict(nc).items() if to_dict(c)[k] != v}
+        assert (diff_s, diff_c) == (ds, dc), name
+
+
+def test_baselines():
+    s, c = resolve_method("base")
+    assert (s.batch_size, s.guidance, s.fk, s.rbf, s.mcmc_steps, c.max_vlm_queries) == (
+        1, False, False, False, 1, 0)
+    s, _ = resolve_method("best-of-n", SteeringConfig(batch_size=20))
+    assert (s.batch_size, s.guidance, s.fk, s.rbf, s.select) == (20, False, False, False, "best")
+    s, c = resolve_method("itps")
+    assert s.guidance and not s.fk and not s.rbf and not c.adaptive
+
+
+def test_presets_hold_table2():
+    rows = {  # B, steps, MCMC, λ_max, slope, offset, RBF coef, R_high, R_low
+        "calvin": (20, 100, 4, 100.0, 25.0, 0.8, 20.0, 0.8, 0.6),
+        "libero_pro": (20, 50, 1, 80.0, 25.0, 0.8, 20.0, 0.8, 0.6),
+        "real_world": (10, 50, 1, 20.0, 25.0, 0.85, 20.0, 0.85, 0.6),
+    }
+    for name, row in rows.items():
+        s, c = load_preset(name)
+        assert (s.batch_size, s.num_steps, s.mcmc_steps, s.lambda_max, c.slope, c.offset,
+                s.rbf_coef, c.r_high, c.r_low) == row, name
+    s, _ = load_preset("calvin", ["steering.batch_size=5"])
+    assert s.batch_size == 5
+    with pytest.raises(ValueError, match="unknown steering preset"):
+        load_preset("droid")
+
+
+def test_config_round_trip_and_validation():
+    s = SteeringConfig(rbf_kernel="median", resample="systematic", guidance_clip=0.5)
+    assert from_dict(SteeringConfig, to_dict(s)) == s
+    c = ControllerConfig(switching="single", single_threshold=0.7)
+    assert from_dict(ControllerConfig, to_dict(c)) == c
+    for bad in ({"batch_size": 0}, {"score_on": "clean"}, {"ess_threshold": 1.5},
+                {"flow_noise": 2.0}, {"mcmc_steps": 0}, {"guidance_clip": -1.0}):
+        with pytest.raises(ValueError, match="steering"):
+            SteeringConfig(**bad)
+    assert SteeringConfig().inner_steps("diffusion") == 4
+    assert SteeringConfig().inner_steps("flow") == 1

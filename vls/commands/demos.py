@@ -1,0 +1,102 @@
+"""``vls demos``: record scripted-expert play data (robomimic-style HDF5 + summary)."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+import time
+from pathlib import Path
+
+from vls.cli import add_common
+
+logger = logging.getLogger(__name__)
+
+HELP = "record scripted-expert play data (demos.hdf5, summary.json)"
+DESCRIPTION = """\
+Run the scripted expert (phase state machine + cvxpy differential-IK QP) for N seeded episodes
+of a task and write DIR/demos.hdf5 (robomimic-style: data/demo_<k>/{obs/<key>, actions, states,
+dones} with the env config in attributes), DIR/summary.json (success rate, per-demo seed, target,
+success and steps) and DIR/config.yaml. Demo i uses env seed S+i. By default the expert's
+target cube (and plate) is drawn uniformly per demo, so the data is multimodal play data;
+--targets "red cube" fixes it. Only successful demos are written to the HDF5 file. Expert
+options can be changed with --set, e.g. --set expert.fast_speed=0.15.
+
+example:
+  nice vls demos --task touch_cube --episodes 300 --seed 0 --out data/touch_cube
+  vls demos --task place_cube --perturbation swap --episodes 20 --seed 5 --out outputs/demos
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--task", default=None, help="task name, e.g. touch_cube or place_cube")
+    parser.add_argument("--episodes", type=int, default=None, help="number of demos (default 10)")
+    parser.add_argument("--perturbation", default=None,
+                        help="none (default), position, distractor, swap or color")
+    parser.add_argument("--targets", default=None,
+                        help='"random" (default, play data) or one target name, e.g. "red cube"')
+    add_common(parser, out="outputs/demos")
+
+
+def resolve_config(args: argparse.Namespace):
+    """DemoConfig defaults <- --config <- --set <- explicit flags (--task, --episodes ...)."""
+    from sim.demos import DemoConfig
+    from vls.config import build_config
+
+    overrides = list(args.overrides)
+    for key in ("task", "episodes", "perturbation", "targets"):
+        value = getattr(args, key)
+        if value is not None:
+            overrides.append(f"{key}={value}")
+    overrides.append(f"seed={args.seed}")
+    return build_config(DemoConfig, args.config, overrides)
+
+
+def _table(summary: dict, out: Path, elapsed: float) -> str:
+    rows = [
+        ("task", summary["task"]), ("perturbation", summary["perturbation"]),
+        ("seeds", f"{summary['seed']}..{summary['seed'] + summary['n_demos'] - 1}"),
+        ("success rate", f"{summary['success_rate']:.1%} ({summary['n_success']}/{summary['n_demos']})"),
+        ("steps/demo", f"{summary['steps_mean']:.1f} mean, {summary['steps_max']} max "
+                       "(successful demos)"),
+        ("wall time", f"{elapsed:.1f} s ({elapsed / max(summary['n_demos'], 1):.2f} s/demo)"),
+        ("written", f"{out / 'demos.hdf5'} ({summary['n_success']} demos), {out / 'summary.json'}"),
+    ]
+    width = max(len(k) for k, _ in rows)
+    lines = [f"{k:<{width}}  {v}" for k, v in rows]
+    lines.append("")
+    name_w = max([len("targets")] + [len(k) for k in summary["per_target"]])
+    lines.append(f"{'targets':<{name_w}}  {'demos':>5}  {'success':>7}")
+    for key, row in summary["per_target"].items():
+        lines.append(f"{key:<{name_w}}  {row['n']:>5}  {row['success']:>7}")
+    return "\n".join(lines)
+
+
+def run(args: argparse.Namespace) -> int:
+    from tqdm import tqdm
+
+    from sim.demos import iter_demos, summarize, write_demos, write_summary
+    from vls.config import save_config
+
+    cfg = resolve_config(args)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    save_config(cfg, out / "config.yaml")
+    demos = []
+    t0 = time.perf_counter()
+    bar = tqdm(total=cfg.episodes, desc=f"demos {cfg.task}/{cfg.perturbation}", unit="demo",
+               dynamic_ncols=True, mininterval=0.5 if sys.stderr.isatty() else 30.0)
+    try:
+        for demo in iter_demos(cfg):
+            demos.append(demo)
+            bar.update(1)
+            ok = sum(d.success for d in demos)
+            bar.set_postfix(success=f"{ok}/{len(demos)}", steps=demo.steps, refresh=False)
+    finally:
+        bar.close()
+    elapsed = time.perf_counter() - t0
+    summary = summarize(demos, cfg, elapsed_s=elapsed)
+    write_demos(out / "demos.hdf5", demos, cfg)
+    write_summary(out / "summary.json", summary)
+    print(_table(summary, out, elapsed))
+    return 0

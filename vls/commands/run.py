@@ -1,0 +1,90 @@
+"""``vls run``: closed-loop episodes of one task, instruction and method."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from vls.cli import add_common
+
+logger = logging.getLogger(__name__)
+
+HELP = "run closed-loop episodes (perception -> VLM rewards -> steered sampling -> controller)"
+DESCRIPTION = """\
+Run episodes of a task in the simulated world: perceive keypoints on the first frame, have the
+VLM write stage-wise reward programs (checked in the sandbox), then per action chunk sample
+from the frozen base policy steered by the current stage's reward, execute the first actions
+and let the controller adapt λ and switch stages. Episode i uses seed SEED + i. The defaults
+need nothing from outside: the mock VLM and the bundled checkpoint <policy>_<task>.
+
+Writes under --out DIR: summary.json, config.yaml (the resolved options) and, per episode,
+episodes/NNNN/ with recording.h5 (for `vls replay`), video.mp4 (front camera with keypoints,
+the chosen EE trajectory and the stage), keypoints.png (what the VLM saw), transcript.json
+(prompts, replies, programs, verdicts) and episode.json.
+
+Options come from the defaults <- --config FILE <- the flags below <- --set key=value, e.g.
+--set steering.batch_size=10 --set steering.num_steps=5 --set preset=calvin (the paper's
+Table 2 column) --set vlm.backend=openai --set vlm.model=qwen2.5vl:7b.
+
+example:
+  vls run --task touch_cube --instruction "touch the red cube" --method vls --episodes 2 \\
+      --seed 0 --out outputs/demo
+"""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--task", help="task name (default touch_cube)")
+    parser.add_argument("--instruction", help="instruction for the VLM (default: the task's own)")
+    parser.add_argument("--method", help="base, vls, an ablation (vls-no-fk ...) or a baseline "
+                        "(best-of-n, itps); default vls")
+    parser.add_argument("--episodes", type=int, help="number of episodes (default 1)")
+    parser.add_argument("--policy", help="diffusion | flow | bundled checkpoint name | checkpoint folder")
+    parser.add_argument("--perturbation", help="none (default), position, distractor, swap, color")
+    parser.add_argument("--vlm", help="VLM backend: mock (default), openai, replay")
+    parser.add_argument("--device", help="torch device (default cpu)")
+    parser.add_argument("--max-steps", type=int, help="control steps per episode (default: the task's)")
+    parser.add_argument("--no-video", action="store_true", help="skip the MP4s (faster)")
+    add_common(parser, out="outputs/run")
+
+
+def resolve_config(args: argparse.Namespace):
+    from vls.runner import build_run_config
+
+    flags = []
+    for name, key in (("task", "task"), ("instruction", "instruction"), ("method", "method"),
+                      ("episodes", "episodes"), ("policy", "policy"), ("perturbation", "perturbation"),
+                      ("vlm", "vlm.backend"), ("device", "device"), ("max_steps", "max_steps")):
+        value = getattr(args, name)
+        if value is not None:
+            flags.append((key, value))
+    flags.append(("seed", args.seed))
+    if args.no_video:
+        flags.append(("video.enabled", False))
+    # flags go in as overrides, quoted so YAML keeps text as text
+    overrides = [f"{k}={_yaml_scalar(v)}" for k, v in flags] + list(args.overrides)
+    return build_run_config(args.config, overrides)
+
+
+def _yaml_scalar(value) -> str:
+    import json
+
+    return json.dumps(value) if isinstance(value, str) else str(value).lower() if isinstance(value, bool) else str(value)
+
+
+def run(args: argparse.Namespace) -> int:
+    from vls.runner import format_summary, run_episodes
+
+    cfg = resolve_config(args)
+    out = Path(args.out)
+    logger.info("%d episode(s) of %s / %r with %s (%s policy, %s VLM), seeds %d..%d", cfg.episodes, cfg.task,
+                cfg.instruction or "default instruction", cfg.method, cfg.policy, cfg.vlm.backend,
+                cfg.seed, cfg.seed + cfg.episodes - 1)
+    summary = run_episodes(cfg, out)
+    print(format_summary(summary))
+    print(f"\noutputs: {out / 'summary.json'}, {out / 'config.yaml'}")
+    print(f"per episode: {out / 'episodes' / '0000'}/ (recording.h5, video.mp4, keypoints.png, "
+          "transcript.json, episode.json)")
+    print(f"replay one offline: vls replay {out / 'episodes' / '0000'}")
+    errors = sum(1 for r in summary["episodes"] if r.get("error"))
+    return 1 if errors == summary["n_episodes"] else 0
