@@ -74,7 +74,7 @@ def run_benchmark(scenes: int, tasks: list[str], perturbations: list[str], segme
     plan = scene_plan(scenes, tasks, perturbations, seed)
     bar = _progress(plan, progress)
     cfgs = {s: {res: PerceptionConfig(width=res[0], height=res[1], on_missing="warn", seed=seed,
-                                      segmentation=SegmentConfig(name=s, seed=seed))
+                                      segmentation=SegmentConfig(name=s))
                 for res in RESOLUTIONS} for s in segmenters}
     warm = set()
     for i, (task, pert, s_seed) in enumerate(bar):

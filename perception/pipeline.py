@@ -53,7 +53,7 @@ class PerceptionConfig:
     )
     threads: int = 1          # BLAS/OpenMP threads for k-means (1 is fastest at these sizes)
     on_missing: Literal["error", "warn"] = "error"
-    seed: int = 0
+    seed: int = 0             # RANSAC, point subsampling and k-means
     segmentation: SegmentConfig = field(default_factory=SegmentConfig)
     features: FeatureConfig = field(default_factory=FeatureConfig)
 
@@ -192,7 +192,7 @@ def _perceive(frames, cameras, cfg: PerceptionConfig, objects, geom_to_object, s
     views = _views(frames, cameras, cfg.max_depth)
     bounds = np.asarray(cfg.workspace_bounds, dtype=np.float64)
     segmenter = segmenter or make_segmenter(cfg.segmentation, geom_to_object=geom_to_object,
-                                            workspace=bounds)
+                                            workspace=bounds, seed=cfg.seed)
     extractor = extractor or make_extractor(cfg.features)
     timings: dict[str, float] = {}
 

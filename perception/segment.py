@@ -121,7 +121,6 @@ class SegmentConfig:
     min_mask_pixels: int = 25           # smaller masks (after erosion) are dropped
     max_mask_fraction: float = 0.4      # masks covering more of the image are dropped
     erode_pixels: int = 1               # erode masks to drop mixed depth/color edge pixels
-    seed: int = 0
     classical: ClassicalConfig = field(default_factory=ClassicalConfig)
     sam: SamConfig = field(default_factory=SamConfig)
 
@@ -145,17 +144,18 @@ class Segmenter:
 
 def make_segmenter(
     config: SegmentConfig, *, geom_to_object: Mapping[int, str] | None = None,
-    workspace: np.ndarray | None = None,
+    workspace: np.ndarray | None = None, seed: int = 0,
 ) -> Segmenter:
     """Build the configured segmenter.
 
     geom_to_object: {geom id: object name} (the oracle needs it). workspace: (3, 2) world
     bounds [[lo, hi] per axis]; label-free segmenters ignore regions whose centroid lies
-    outside (the robot's base, the far end of the table).
+    outside (the robot's base, the far end of the table). seed: RANSAC's random stream.
     """
     if config.name not in SEGMENTERS:
         raise ValueError(f"unknown segmenter {config.name!r}; choose from {sorted(SEGMENTERS)}")
-    return SEGMENTERS[config.name](config, geom_to_object=geom_to_object, workspace=workspace)
+    return SEGMENTERS[config.name](config, geom_to_object=geom_to_object, workspace=workspace,
+                                   seed=seed)
 
 
 def clean_masks(
@@ -197,8 +197,8 @@ class OracleSegmenter(Segmenter):
     """Masks from the simulator's geom-id segmentation render."""
 
     def __init__(self, config: SegmentConfig | None = None, *,
-                 geom_to_object: Mapping[int, str] | None = None, workspace=None):
-        del workspace  # simulator labels need no region of interest
+                 geom_to_object: Mapping[int, str] | None = None, workspace=None, seed: int = 0):
+        del workspace, seed  # simulator labels need no region of interest and no randomness
         if geom_to_object is None:
             raise ValueError(
                 "the oracle segmenter needs geom_to_object (env.geom_to_object); use "
@@ -409,11 +409,11 @@ class ClassicalSegmenter(Segmenter):
     """Table-plane removal + per-color DBSCAN + color/shape naming; no simulator labels."""
 
     def __init__(self, config: SegmentConfig | None = None, *, geom_to_object=None,
-                 workspace: np.ndarray | None = None):
+                 workspace: np.ndarray | None = None, seed: int = 0):
         del geom_to_object  # not used: this segmenter works from pixels alone
         config = config or SegmentConfig(name="classical")
         self.config = config.classical
-        self.seed = config.seed
+        self.seed = seed
         self.workspace = None if workspace is None else np.asarray(workspace, dtype=np.float64)
 
     def in_workspace(self, segment: Segment) -> bool:
@@ -479,7 +479,7 @@ class SamSegmenter(Segmenter):
     """
 
     def __init__(self, config: SegmentConfig | None = None, *, geom_to_object=None,
-                 workspace: np.ndarray | None = None):
+                 workspace: np.ndarray | None = None, seed: int = 0):
         del geom_to_object
         config = config or SegmentConfig(name="sam")
         sam_cfg = config.sam
@@ -501,7 +501,7 @@ class SamSegmenter(Segmenter):
             ) from exc
         model = sam_model_registry[sam_cfg.model_type](checkpoint=str(path)).to(sam_cfg.device)
         self.generator = SamAutomaticMaskGenerator(model, points_per_side=sam_cfg.points_per_side)
-        self.classical = ClassicalSegmenter(config, workspace=workspace)
+        self.classical = ClassicalSegmenter(config, workspace=workspace, seed=seed)
 
     def segment(self, view: View, names: Sequence[str]) -> dict[str, np.ndarray]:
         queries = ground_queries(names)

@@ -10,8 +10,10 @@ costs only the probing and tracing of the program itself.
 The parent enforces the wall clock: a request that does not answer within ``wall_seconds`` gets
 its worker killed (SIGKILL) and is rejected with reason ``resource``. A worker that dies (its
 CPU budget ran out: SIGXCPU/SIGKILL from RLIMIT_CPU; a crash) is replaced. Workers are retired
-after ``max_uses`` programs and after any resource rejection (a worker that ran out of memory
-is not trusted to be healthy), so no program can leave state behind for long.
+after ``max_uses`` programs, so no program could leave state behind for long (the static gate
+already rules out assignments to anything but local variables). A worker whose allocation
+failed under its address-space limit answers normally and stays in service: the failed
+allocation leaves nothing behind.
 
     pool = WorkerPool(SandboxConfig(pool_size=1))
     answer = pool.validate(source, num_keypoints=15, horizon=16)   # or raises ProgramRejected
@@ -350,7 +352,7 @@ class WorkerPool:
         self.isolation_report = worker.ready["isolation"]
         if not answer.get("ok"):
             rejection = ProgramRejected.from_dict(answer["rejection"])
-            self._release(worker, retire=rejection.reason == "resource")
+            self._release(worker, retire=False)
             raise rejection
         self._release(worker, retire=False)
         return answer

@@ -8,8 +8,8 @@ One episode::
         ──▶ per chunk c: observation ──▶ steered (or base) sampling with generator seed
             chunk_seed(seed, c) ──▶ execute the first n actions ──▶ controller: adaptive λ,
             Schmitt trigger, VLM stage queries (≤ max_vlm_queries)
-        ──▶ until success, a decided failure (touch: the wrong cube was touched first) or the
-            step limit
+        ──▶ until success, a final failure (the wrong cube touched, a cube released on the wrong
+            plate) or the step limit
 
 Everything that decides an action is recorded (``vls.recording``) so ``vls replay`` can re-run
 perception, rewards and the sampler offline and check that every chunk comes out identical.
@@ -192,10 +192,11 @@ def targets_for(task: str, instruction: str, explicit: dict[str, str] | None = N
 
 
 def decided(env) -> bool:
-    """The episode's outcome cannot change any more: success, or a touch task's first touch."""
-    if env.success():
-        return True
-    return env.task.name == "touch_cube" and env.first_touched is not None
+    """The outcome is final: success, or the behavior is complete on some object (a cube was
+    touched; a grasped cube was released on a plate), as in ``vls.policies.rollout``."""
+    from vls.policies.rollout import valid_behavior
+
+    return bool(env.success()) or valid_behavior(env.task.name, env.outcome())
 
 
 # --------------------------------------------------------------------------------------- parts

@@ -55,8 +55,9 @@ def test_ordering_follows_object_order_then_position(scene):
     assert sorted(map(tuple, rev.xyz.round(6))) == sorted(map(tuple, kp.xyz.round(6)))
 
 
-def test_same_seed_same_keypoints(scene):
-    a, b = _run(scene, seed=3), _run(scene, seed=3)
+@pytest.mark.parametrize("segmenter", ["oracle", "classical"])
+def test_same_seed_same_keypoints(scene, segmenter):
+    a, b = _run(scene, segmenter, seed=3), _run(scene, segmenter, seed=3)
     np.testing.assert_array_equal(a.xyz, b.xyz)
     assert a.labels == b.labels
 
@@ -118,7 +119,7 @@ def test_missing_object_error_or_documented_empty_result(scene, caplog):
     with pytest.raises(ObjectNotFoundError, match="no keypoints for \\['red cube'\\]") as err:
         perceive({"front": f}, cams, _cfg(), objects=["red cube", "blue cube"], geom_to_object=g2o)
     assert err.value.names == ("red cube",)
-    with caplog.at_level(logging.WARNING):
+    with caplog.at_level(logging.WARNING, logger="perception"):
         kp = perceive({"front": f}, cams, _cfg(on_missing="warn"), objects=["red cube", "blue cube"],
                       geom_to_object=g2o)
     assert set(kp.labels) == {"blue cube"} and "red cube" in kp.missing

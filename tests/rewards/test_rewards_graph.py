@@ -59,8 +59,9 @@ def test_replay_equals_direct_execution(path):
         assert replay.shape == (traj.shape[0],) and replay.dtype == torch.float64
         torch.testing.assert_close(replay, direct, rtol=0, atol=1e-6)
         torch.testing.assert_close(g_replay, g_direct, rtol=0, atol=1e-6)
-        # the paper's batch mean is the mean of the per-particle values
-        torch.testing.assert_close(fn(keypoints, traj), replay.mean(), rtol=0, atol=1e-6)
+        # the program's own batch value is the mean (paper) or the sum of the per-particle values
+        combined = replay.sum() if "sum_over_batch" in path.stem else replay.mean()
+        torch.testing.assert_close(fn(keypoints, traj), combined, rtol=0, atol=1e-6)
 
 
 def test_float32_replay_and_batch_one():

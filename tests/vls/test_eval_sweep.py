@@ -10,7 +10,14 @@ import numpy as np
 import pytest
 
 from vls.evaluation import (
-    EpisodeJob, LocalBackend, SuiteConfig, SuiteTask, load_suite, make_backend, make_jobs, run_suite,
+    EpisodeJob,
+    LocalBackend,
+    SuiteConfig,
+    SuiteTask,
+    load_suite,
+    make_backend,
+    make_jobs,
+    run_suite,
 )
 from vls.evaluation.report import aggregate
 

@@ -39,6 +39,7 @@ def test_baselines():
     s, c = resolve_method("base")
     assert (s.batch_size, s.guidance, s.fk, s.rbf, s.mcmc_steps, c.max_vlm_queries) == (
         1, False, False, False, 1, 0)
+    assert (s.eta, s.flow_noise) == (0.0, 0.0)  # the policies' plain samplers
     s, _ = resolve_method("best-of-n", SteeringConfig(batch_size=20))
     assert (s.batch_size, s.guidance, s.fk, s.rbf, s.select) == (20, False, False, False, "best")
     s, c = resolve_method("itps")

@@ -46,6 +46,7 @@ def run(args) -> int:
     from rewards import ProgramRejected, compile_program
     from rewards.isolation import kernel_summary
     from rewards.pool import SandboxConfig, WorkerPool
+    from rewards.static_check import check_source
     from vls.config import build_config
 
     path = Path(args.file)
@@ -58,9 +59,12 @@ def run(args) -> int:
     if args.trust_generated_code:
         print("WARNING: --trust-generated-code: the program runs UNSANDBOXED in this process.",
               file=sys.stderr)
-    pool = None if args.trust_generated_code else WorkerPool(config)
+    pool = None
     try:
         try:
+            check_source(source, config.static)  # static verdicts need no worker
+            if not args.trust_generated_code:
+                pool = WorkerPool(config)
             prog = compile_program(source, args.keypoints, args.horizon,
                                    trust=args.trust_generated_code, pool=pool, config=config)
         except ProgramRejected as rej:

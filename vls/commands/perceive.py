@@ -61,7 +61,6 @@ def resolve_config(args: argparse.Namespace):
         if value is not None:
             overrides.append(f"{key}={value}")
     overrides.append(f"seed={args.seed}")
-    overrides.append(f"segmentation.seed={args.seed}")
     return build_config(PerceptionConfig, _config_file(args.config), overrides)
 
 

@@ -78,8 +78,10 @@ class LocalBackend:
                     leftover.append(item)
                     continue
                 on_result(item[0], rec)
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        except BaseException:  # Ctrl-C: do not wait for the episodes in flight
+            pool.shutdown(wait=False, cancel_futures=True)
+            raise
+        pool.shutdown(wait=True)
         retry = []
         for job, episode_dir, marker in leftover:
             if marker and Path(marker).exists():  # it was running when its worker died

@@ -2,12 +2,15 @@
 
 ``resolve_method(name, steering_cfg, controller_cfg)`` starts from the user's resolved configs
 (preset + ``--set``) and switches off what the method removes; everything else is kept, so an
-ablation differs from ``vls`` in exactly one component. Plug-ins add names with
+ablation differs from ``vls`` in exactly one component. ``base`` and ``best-of-n`` run the
+policies' plain deterministic samplers (the defaults of ``vls.policies.sampling``: DDIM η = 0,
+Euler), so ``base`` reproduces ``policy.sample`` exactly; the steered methods keep the config's
+stochastic sampler (η, flow_noise), which FK resampling needs. Plug-ins add names with
 ``@register_method("name")``.
 
 | name | what changes |
 |---|---|
-| ``base`` | frozen policy alone: B = 1, no guidance, FK, RBF or MCMC, no stage queries |
+| ``base`` | frozen policy alone with its plain sampler (DDIM η = 0 / Euler): B = 1, no guidance, FK, RBF or MCMC, no stage queries |
 | ``vls`` | nothing: the full method |
 | ``vls-no-grad`` | no gradient guidance (FK, RBF, MCMC kept) |
 | ``vls-no-fk`` | no Feynman–Kac resampling |
@@ -15,7 +18,7 @@ ablation differs from ``vls`` in exactly one component. Plug-ins add names with
 | ``vls-no-mcmc`` | one update per denoising step (M = 1) |
 | ``vls-fixed-lambda`` | λ = λ_max on every chunk (no Eq. 8) |
 | ``vls-single-threshold`` | one switching threshold instead of the Schmitt trigger |
-| ``best-of-n`` | B samples of the frozen policy, the best by the same reward: no guidance, FK, RBF, MCMC |
+| ``best-of-n`` | B samples of the frozen policy's plain sampler, the best by the same reward: no guidance, FK, RBF, MCMC |
 | ``itps`` | gradient guidance (with MCMC, ITPS's stochastic sampling) at a fixed λ, no FK, no RBF |
 """
 
@@ -57,7 +60,8 @@ def resolve_method(
 
 @register_method("base")
 def _base(s, c):
-    return (replace(s, batch_size=1, guidance=False, fk=False, rbf=False, mcmc_steps=1),
+    return (replace(s, batch_size=1, guidance=False, fk=False, rbf=False, mcmc_steps=1, eta=0.0,
+                    flow_noise=0.0),
             replace(c, max_vlm_queries=0))
 
 
@@ -98,7 +102,8 @@ def _single_threshold(s, c):
 
 @register_method("best-of-n")
 def _best_of_n(s, c):
-    return replace(s, guidance=False, fk=False, rbf=False, mcmc_steps=1, select="best"), c
+    return (replace(s, guidance=False, fk=False, rbf=False, mcmc_steps=1, select="best", eta=0.0,
+                    flow_noise=0.0), c)
 
 
 @register_method("itps")

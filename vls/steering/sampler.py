@@ -129,6 +129,50 @@ def _per_particle_norm(v: Tensor) -> Tensor:
     return v.flatten(1).norm(dim=1).mean()
 
 
+def steering_correction(
+    policy: DenoisingPolicy, x: Tensor, s: Scored, time, lam: float, cfg: SteeringConfig, *,
+    repel: bool,
+) -> tuple[Tensor, Tensor | None, Tensor | None]:
+    """Additive correction to the model output at ``x (B, T, D)``: clipped reward guidance
+    (λ, Eq. 2 / 3) plus RBF repulsion (``rbf_coef``, same equations) when ``repel``.
+
+    Returns ``(correction, guidance norm, repulsion norm)``; a norm is None when its term is off.
+    """
+    correction = torch.zeros_like(x)
+    g_norm = r_norm = None
+    if lam > 0 and s.grad is not None:
+        with record_function("steer/guidance"):
+            g = clip_correction(guidance_correction(policy, time, s.grad, lam), cfg.guidance_clip)
+            correction, g_norm = correction + g, _per_particle_norm(g)
+    if repel:
+        with record_function("steer/repulsion"):
+            direction = repulsion(x, kernel=cfg.rbf_kernel, eps=cfg.rbf_eps)
+            rep = guidance_correction(policy, time, direction, cfg.rbf_coef)
+            correction, r_norm = correction + rep, _per_particle_norm(rep)
+    return correction, g_norm, r_norm
+
+
+def feynman_kac_step(
+    x: Tensor, s: Scored, log_w: Tensor, r_prev: Tensor, step: int, cfg: SteeringConfig,
+    generator: torch.Generator,
+) -> tuple[Tensor, Scored, Tensor, Tensor, float, bool]:
+    """Fold this step's potential into ``log_w (B,)`` and resample when triggered.
+
+    Returns ``(x, s, log_w, r_prev, ess, resampled)``; on a resample ``x``, ``s`` and ``r_prev``
+    are gathered by ancestor and ``log_w`` is reset to zero (see ``vls.steering.resampling``).
+    """
+    with record_function("steer/resample"):
+        log_w, r_prev = update_log_weights(log_w, s.reward, r_prev, tau=cfg.fk_tau,
+                                           potential=cfg.fk_potential)
+        ess = float(effective_sample_size(log_w))
+        if not should_resample(step, ess, x.shape[0], trigger=cfg.resample_trigger,
+                               ess_threshold=cfg.ess_threshold, interval=cfg.resample_interval):
+            return x, s, log_w, r_prev, ess, False
+        idx = resample_indices(normalized_weights(log_w), cfg.resample, generator)
+        s = Scored(s.out[idx], s.reward[idx], None if s.grad is None else s.grad[idx])
+        return x[idx], s, torch.zeros_like(log_w), r_prev[idx], ess, True
+
+
 def steer(
     policy: DenoisingPolicy, cond: Tensor, reward_fn, adapter, cfg: SteeringConfig, *,
     lam: float | None = None, generator: torch.Generator,
@@ -170,8 +214,8 @@ def steer(
                     dtype=cond.dtype)
     log_w = torch.zeros(B, device=dev, dtype=x.dtype)
     r_prev = torch.zeros(B, device=dev, dtype=x.dtype)
-    rows: dict[str, list[Tensor]] = {k: [] for k in TRACE_KEYS}
-    nan = torch.tensor(float("nan"), device=dev)
+    rows: dict[str, list] = {k: [] for k in TRACE_KEYS}  # floats/bools, or 0-dim tensors on dev
+    zero, nan = torch.zeros((), device=dev), torch.full((), float("nan"), device=dev)
 
     def score(x_now: Tensor, time) -> Scored:
         nonlocal guide, use_fk
@@ -185,58 +229,31 @@ def steer(
         return s
 
     for i, (time, time_next) in enumerate(grid):
-        s = score(x, time)
-        resampled = False
-        ess = torch.tensor(float(B), device=dev)
-        if use_fk and s.reward is not None:
-            with record_function("steer/resample"):
-                log_w, r_prev = update_log_weights(log_w, s.reward, r_prev, tau=cfg.fk_tau,
-                                                   potential=cfg.fk_potential)
-                ess = effective_sample_size(log_w)
-                if should_resample(i, float(ess), B, trigger=cfg.resample_trigger,
-                                   ess_threshold=cfg.ess_threshold,
-                                   interval=cfg.resample_interval):
-                    idx = resample_indices(normalized_weights(log_w), cfg.resample, generator)
-                    x, r_prev = x[idx], r_prev[idx]
-                    s = Scored(s.out[idx], s.reward[idx],
-                               None if s.grad is None else s.grad[idx], None)
-                    log_w = torch.zeros_like(log_w)
-                    resampled = True
-        rows["time"].append(torch.tensor(float(time), device=dev))
+        s = score(x, time)                                    # base ε / v, R and ∇R at x_k
+        ess, resampled = float(B), False
+        if use_fk and s.reward is not None:                   # FK reweighting / resampling
+            x, s, log_w, r_prev, ess, resampled = feynman_kac_step(
+                x, s, log_w, r_prev, i, cfg, generator)
+        rows["time"].append(float(time))
         rows["reward_mean"].append(nan if s.reward is None else s.reward.mean())
         rows["reward_max"].append(nan if s.reward is None else s.reward.max())
         rows["ess"].append(ess)
-        rows["resampled"].append(torch.tensor(resampled, device=dev))
-        rows["lambda"].append(torch.tensor(lam if guide else 0.0, device=dev))
+        rows["resampled"].append(resampled)
+        rows["lambda"].append(lam if guide else 0.0)
 
         x_cur = x_next = x
-        for m in range(M):
+        for m in range(M):                                    # MCMC inner updates
             if m > 0:
                 with record_function("steer/mcmc_renoise"):
                     x_cur = renoise(policy, x_next, time_next, time, generator)
                 s = score(x_cur, time)
-            correction = torch.zeros_like(x_cur)
-            if guide and s.grad is not None:
-                with record_function("steer/guidance"):
-                    g_corr = clip_correction(guidance_correction(policy, time, s.grad, lam),
-                                             cfg.guidance_clip)
-                    correction = correction + g_corr
-            if i < rbf_steps:
-                with record_function("steer/repulsion"):
-                    rep = guidance_correction(
-                        policy, time, repulsion(x_cur, kernel=cfg.rbf_kernel, eps=cfg.rbf_eps),
-                        cfg.rbf_coef,
-                    )
-                    correction = correction + rep
+            corr, g_norm, r_norm = steering_correction(
+                policy, x_cur, s, time, lam if guide else 0.0, cfg, repel=i < rbf_steps)
             if m == 0:
-                rows["guidance_norm"].append(
-                    _per_particle_norm(g_corr) if guide and s.grad is not None
-                    else torch.zeros((), device=dev))
-                rows["repulsion_norm"].append(
-                    _per_particle_norm(rep) if i < rbf_steps else torch.zeros((), device=dev))
-            with record_function("steer/step"):
-                x_next = transition(policy, x_cur, s.out + correction, time, time_next, cfg,
-                                    generator)
+                rows["guidance_norm"].append(zero if g_norm is None else g_norm)
+                rows["repulsion_norm"].append(zero if r_norm is None else r_norm)
+            with record_function("steer/step"):               # Eq. 2 / Eq. 3 inside the step
+                x_next = transition(policy, x_cur, s.out + corr, time, time_next, cfg, generator)
         x = x_next
 
     with record_function("steer/final"):
@@ -251,7 +268,8 @@ def steer(
         weights = normalized_weights(log_w) if use_fk else torch.full((B,), 1.0 / B, device=dev)
         best = _select(cfg, final_r, weights, use_fk, generator)
 
-    trace = {k: torch.stack(v).cpu() for k, v in rows.items()}
+    trace = {k: torch.stack(v).float().cpu() if isinstance(v[0], Tensor) else torch.tensor(v)
+             for k, v in rows.items()}
     trace["guidance_disabled"] = torch.tensor(bool(warnings))
     trace["num_resamples"] = trace["resampled"].sum()
     rewards = torch.full((B,), float("nan")) if final_r is None else final_r.detach().cpu()

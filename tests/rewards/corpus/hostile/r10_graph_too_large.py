@@ -1,9 +1,10 @@
 # expect: resource
-# Unrolls into far more ATen ops than a reward graph may hold.
+# Unrolls into more ATen ops than a reward graph may hold (the test pool allows 5000).
 num_stages = 1
 
 def stage1_guidance(keypoints, action_sequence):
-    reward = action_sequence.sum() * 0.0
-    for i in range(12000):
-        reward = reward + action_sequence[:, i % 16].mean()
+    m = -(action_sequence ** 2).mean()
+    reward = m
+    for i in range(6000):
+        reward = reward + m
     return reward

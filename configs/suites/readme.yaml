@@ -1,0 +1,22 @@
+# The README's results table: base vs VLS vs every ablation and baseline, in distribution and
+# under the `position` OOD shift, on both tasks, with the frozen diffusion policy.
+#
+#   vls eval --suite configs/suites/readme.yaml --workers 2 --out outputs/readme
+#
+# Sized for a 2-core CPU: 2 tasks x 2 perturbations x 10 methods x 10 episodes = 400 episodes.
+# Denoising runs 5 steps per chunk instead of the default 10 (see `overrides`), which halves
+# the sampler cost; everything else is the project default (B = 20, M = 4 MCMC updates for
+# diffusion, lambda_max = 100, RBF for the first 30% of steps, ESS-triggered FK resampling).
+# Drop the override (or add --set preset=calvin for the paper's 100 steps) on a bigger machine.
+# The sweep resumes where it stopped when the same command is run again.
+name: readme
+tasks:
+  - {task: touch_cube, instructions: ["touch the red cube"]}
+  - {task: place_cube, instructions: ["put the red cube on the green plate"]}
+perturbations: [none, position]
+methods: [base, vls, vls-no-grad, vls-no-fk, vls-no-rbf, vls-no-mcmc, vls-fixed-lambda,
+          vls-single-threshold, best-of-n, itps]
+policies: [diffusion]
+episodes: 10
+seed: 1000
+overrides: ["steering.num_steps=5"]
