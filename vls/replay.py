@@ -34,14 +34,14 @@ from vls.recording import Recording, RecordingError, read_recording
 logger = logging.getLogger(__name__)
 
 
-def _config(rec: Recording, overrides: list[str]):
+def _config(rec: Recording, overrides: list[str], config_file: str | Path | None = None):
     from vls.runner import build_run_config
 
     try:
         base = rec.meta["config"]
     except KeyError as exc:
         raise RecordingError(f"recording {rec.path} has no meta/config; it was not written by vls run") from exc
-    return build_run_config(None, overrides, base=base)
+    return build_run_config(config_file, overrides, base=base)
 
 
 def _perceive(rec: Recording, cfg):
@@ -63,7 +63,8 @@ def _max_abs(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.max(np.abs(a - b))) if a.size else 0.0
 
 
-def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, device: str | None = None) -> dict[str, Any]:
+def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, device: str | None = None,
+                   config_file: str | Path | None = None) -> dict[str, Any]:
     """Re-run a recorded episode's decisions; returns the ``replay.json`` document.
 
     Keys: ``identical`` (every chunk, stage and λ bit-equal, perception and program equal),
@@ -83,11 +84,11 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
     overrides = list(overrides or [])
     rec = read_recording(folder)
     meta = rec.meta
-    cfg = _config(rec, overrides)
+    cfg = _config(rec, overrides, config_file)
     if device is not None:
         cfg.device = device
     torch.set_num_threads(int(meta.get("threads", cfg.threads)))
-    what_if = bool(overrides)
+    what_if = bool(overrides) or config_file is not None
 
     from vls.policies import load_policy
     from vls.policies.adapters import JointToEETrajectory
@@ -174,6 +175,7 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
     out: dict[str, Any] = {
         "identical": bool(identical), "max_abs_action_diff": float(max_diff), "chunks": len(per_chunk),
         "mode": "what-if" if what_if else "exact", "overrides": overrides,
+        "config_file": None if config_file is None else str(config_file),
         "perception_identical": bool(perception_identical), "program_identical": bool(program_identical),
         "controller_identical": bool(controller_identical), "recording": str(rec.path),
         "checksum": rec.checksum, "per_chunk": per_chunk,

@@ -33,7 +33,7 @@ import numpy as np
 
 from perception.pipeline import PerceptionConfig
 from rewards.vlm.config import VLMConfig
-from vls.config import apply_overrides, build_config, from_dict, load_yaml, save_config, to_dict
+from vls.config import build_config, from_dict, load_yaml, save_config, to_dict
 from vls.controller import ControllerConfig
 from vls.steering.config import SteeringConfig
 
@@ -131,24 +131,27 @@ class RunConfig:
 
 def build_run_config(file: str | Path | None = None, overrides: list[str] | None = None,
                      base: dict | None = None) -> RunConfig:
-    """Defaults <- ``base`` <- YAML ``file`` <- ``--set`` overrides, with the steering ``preset``
-    (if any is named in any of them) slotted in under the file and overrides."""
+    """Defaults (or ``base``, e.g. a recorded config) <- YAML ``file`` <- ``--set`` overrides.
+
+    A steering ``preset`` named in the file or the overrides fills ``steering`` and
+    ``controller`` first, under the file's and the overrides' own values; a preset already
+    resolved into ``base`` is not applied again.
+    """
+    from vls.config import parse_override
     from vls.steering.presets import load_preset
 
     data = to_dict(RunConfig()) if base is None else json.loads(json.dumps(base))
-    probe = apply_overrides(_merge(data, load_yaml(file)) if file else data, overrides or [])
-    preset = probe.get("preset") or ""
-    if preset:
-        s, c = load_preset(preset)
+    named = None
+    if file is not None:
+        named = load_yaml(file).get("preset", named)
+    for text in overrides or []:
+        path, value = parse_override(text)
+        if path == ["preset"]:
+            named = value
+    if named:
+        s, c = load_preset(str(named))
         data["steering"], data["controller"] = to_dict(s), to_dict(c)
     return build_config(RunConfig, file, overrides, base=data)
-
-
-def _merge(a: dict, b: dict) -> dict:
-    out = dict(a)
-    for k, v in b.items():
-        out[k] = _merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
-    return out
 
 
 def chunk_seed(episode_seed: int, chunk_index: int) -> int:

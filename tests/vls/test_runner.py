@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pytest
 
+from vls.config import to_dict
 from vls.runner import build_run_config, chunk_seed, run_episodes, targets_for
 
 
@@ -32,6 +33,8 @@ def test_config_layers_and_presets(tmp_path):
     cfg = build_run_config(None, ["preset=calvin", "steering.num_steps=7"])
     assert cfg.steering.batch_size == 20 and cfg.steering.mcmc_steps == 4  # from the preset
     assert cfg.steering.num_steps == 7  # --set wins over the preset
+    again = build_run_config(None, [], base=to_dict(cfg))  # a recorded config is not re-preset
+    assert again.steering.num_steps == 7 and again.preset == "calvin"
     f = tmp_path / "run.yaml"
     f.write_text("method: vls-no-fk\nsteering: {batch_size: 6}\n")
     cfg = build_run_config(f, ["episodes=3"])

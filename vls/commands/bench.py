@@ -252,9 +252,9 @@ def _task_pieces(args, policy, device):
             return prog.reward(1, keypoints, traj)
 
         return cond, adapter, program_reward, "compiled program (rewards.compile_program)"
-    except (ImportError, NotImplementedError) as exc:
-        logger.warning("reward sandbox unavailable (%s); running the same program as direct "
-                       "torch code", exc)
+    except Exception as exc:  # sandbox missing, unfinished or refusing: time the same math
+        logger.warning("reward sandbox unavailable (%s: %s); running the same program as direct "
+                       "torch code", type(exc).__name__, exc)
 
     def direct_reward(traj):
         return touch_reward_direct(keypoints, traj)

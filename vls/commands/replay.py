@@ -7,6 +7,8 @@ import json
 import logging
 from pathlib import Path
 
+from vls.cli import add_common
+
 logger = logging.getLogger(__name__)
 
 HELP = "re-run recorded episodes offline and check every chunk reproduces (or what-if with --set)"
@@ -16,11 +18,11 @@ with the VLM answering from the recorded transcript, the controller and the stee
 the recorded observations with the recorded per-chunk seeds; no simulator is involved. Writes
 replay.json: {"identical", "max_abs_action_diff", "chunks", ...} with a per-chunk breakdown
 (exact on CPU with the recorded thread count). With --set (another λ, batch size, method or
-ablation) it is a what-if replay on the same recorded moments: replay.json then reports how the
+ablation; or a --config YAML of such changes) it is a what-if replay on the same recorded moments: replay.json then reports how the
 chosen chunks and their rewards (under the recorded stage's program) change. A run folder
 (holding episodes/NNNN/) replays every episode and adds a replay_summary.json. --rerun exports
 the episode to a Rerun .rrd file (pip install 'vls[rerun]'). A corrupt or truncated
-recording is refused with an error naming what is wrong.
+recording is refused with an error naming what is wrong. Seeds always come from the recording.
 
 examples:
   vls replay outputs/demo/episodes/0000
@@ -33,10 +35,6 @@ examples:
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("episode_dir", metavar="EPISODE_DIR",
                         help="episode folder with recording.h5 (or a run folder with episodes/)")
-    parser.add_argument("--config", metavar="FILE", help="unused for replay; accepted for symmetry")
-    parser.add_argument("--set", dest="overrides", metavar="KEY=VALUE", action="append", default=[],
-                        help="what-if override of the recorded run config (repeatable)")
-    parser.add_argument("--seed", type=int, default=0, help="unused: replays use the recorded seeds")
     parser.add_argument("--out", default=None, metavar="DIR",
                         help="where replay.json goes (default: the episode folder)")
     parser.add_argument("--device", default=None, help="torch device (default: the recorded one)")
@@ -44,7 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="also export a Rerun .rrd (default EPISODE_DIR/episode.rrd)")
     parser.add_argument("--no-check", action="store_true",
                         help="with --rerun: only export, do not re-run the sampler")
-    parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+    add_common(parser)  # --config/--set change the recorded config (what-if); seeds stay recorded
 
 
 def _episodes(path: Path) -> list[Path]:
@@ -61,8 +59,6 @@ def run(args: argparse.Namespace) -> int:
     from vls.recording import RecordingError
     from vls.replay import replay_episode, write_replay
 
-    if args.config:
-        raise ValueError("vls replay takes the recorded config; change it with --set, not --config")
     root = Path(args.episode_dir)
     episodes = _episodes(root)
     several = len(episodes) > 1
@@ -79,7 +75,7 @@ def run(args: argparse.Namespace) -> int:
                 print(f"rerun: {export_rerun(ep, target)}")
                 if args.no_check:
                     continue
-            result = replay_episode(ep, args.overrides, device=args.device)
+            result = replay_episode(ep, args.overrides, device=args.device, config_file=args.config)
         except RecordingError as exc:
             print(f"vls replay: error: {exc}")
             return 2
@@ -102,5 +98,5 @@ def run(args: argparse.Namespace) -> int:
         target.write_text(json.dumps(agg, indent=2))
         print(f"\n{agg['identical']}/{agg['episodes']} episodes identical, {agg['chunks']} chunks, "
               f"max |Δaction| {agg['max_abs_action_diff']:.3g}  [{target}]")
-    exact = not args.overrides
+    exact = not (args.overrides or args.config)
     return 0 if (not exact or all(r["identical"] for r in results)) else 1

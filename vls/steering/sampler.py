@@ -25,6 +25,8 @@ One chunk, top to bottom (each step is a small function in ``guidance``, ``repul
 Resampling happens at the start of a step, on the rewards already computed for the guidance of
 that step, so FK costs no extra reward evaluation; the stochastic step right after it lets
 copies diverge. The final clean chunk gets its potential folded into the returned weights.
+Each MCMC inner update re-scores the re-noised chunk (fresh base prediction, ∇R and repulsion),
+as ITPS's stochastic sampling does, rather than reusing one gradient for all M updates.
 """
 
 from __future__ import annotations
