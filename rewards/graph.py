@@ -396,7 +396,6 @@ class ReplayGraph:
             name = _name(item.get("name") if isinstance(item, dict) else None)
             shapes.append(_shape(item.get("shape"), limits))
             known.add(name)
-        input_names = [item["name"] for item in inputs]
         constants = {}
         n_const = 0
         consts = data.get("constants", {})

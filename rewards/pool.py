@@ -97,6 +97,10 @@ class SandboxConfig:
         return from_dict(cls, json.loads(text))
 
 
+class WorkerStartError(RuntimeError):
+    """A worker could not boot (the pool retries once with a fresh one, then raises this)."""
+
+
 class WorkerFailed(Exception):
     """A worker died, hung or broke the protocol (the pool turns this into a rejection)."""
 
@@ -149,7 +153,7 @@ class Worker:
             message = self._read_line(max(remaining, 0.1), during="starting")
             if not message.get("ready"):
                 self.kill()
-                raise RuntimeError(f"sandbox worker failed its warm-up: {message.get('error')}; "
+                raise WorkerStartError(f"sandbox worker failed its warm-up: {message.get('error')}; "
                                    f"stderr: {self.stderr_tail()}")
             self.ready = message
             logger.debug("sandbox worker %d ready after %.2f s", self.pid,
@@ -183,7 +187,7 @@ class Worker:
                 if remaining <= 0:
                     self.kill()
                     if during == "starting":
-                        raise RuntimeError(f"sandbox worker did not start within "
+                        raise WorkerStartError(f"sandbox worker did not start within "
                                            f"{self.config.start_seconds:.0f} s; raise "
                                            "sandbox.start_seconds on a slow machine")
                     raise WorkerFailed(ProgramRejected(
@@ -196,7 +200,7 @@ class Worker:
                 if not chunk:
                     if during == "starting":
                         self.proc.wait(timeout=5)
-                        raise RuntimeError(f"sandbox worker exited during start-up (code "
+                        raise WorkerStartError(f"sandbox worker exited during start-up (code "
                                            f"{self.proc.returncode}): {self.stderr_tail()}")
                     raise WorkerFailed(self._death_rejection(during))
                 self._buffer += chunk
@@ -209,7 +213,8 @@ class Worker:
             return json.loads(line)
         except ValueError:
             self.kill()
-            raise WorkerFailed(ProgramRejected("runtime", "sandbox worker sent malformed data"))
+            raise WorkerFailed(ProgramRejected("runtime", "sandbox worker sent malformed data")) \
+                from None
 
     def _death_rejection(self, during: str) -> ProgramRejected:
         try:
@@ -217,10 +222,14 @@ class Worker:
         except subprocess.TimeoutExpired:
             self.kill()
             code = self.proc.returncode
-        if code in (-signal.SIGXCPU, -signal.SIGKILL) and not self._killed_by_us:
+        if code == -signal.SIGXCPU:
             return ProgramRejected("resource", f"the program exceeded its CPU-time budget of "
                                    f"{self.config.cpu_seconds:g} s while {during} and was "
                                    "stopped (an endless or huge loop or computation?).")
+        if code == -signal.SIGKILL and not self._killed_by_us:
+            return ProgramRejected("resource", f"the sandbox worker was killed (SIGKILL) while "
+                                   f"{during}: the CPU-time hard limit, the kernel's "
+                                   "out-of-memory killer or an outside kill.")
         if code == -signal.SIGSYS:
             return ProgramRejected("forbidden", "the program made a system call the sandbox "
                                    "forbids and was stopped.")
@@ -325,21 +334,34 @@ class WorkerPool:
         self._end(worker, kill=True)
         self._fill()
 
+    def _ready_worker(self) -> Worker:
+        """A booted worker; one that dies while booting is replaced once by a fresh one."""
+        for attempt in range(2):
+            worker = self._acquire()
+            try:
+                worker.wait_ready()
+                return worker
+            except WorkerStartError:
+                self._end(worker, kill=True)
+                if attempt == 1:
+                    raise
+                logger.warning("sandbox worker %d failed to start; trying a fresh one", worker.pid)
+            except BaseException:
+                self._discard(worker)
+                raise
+        raise AssertionError("unreachable")
+
     def warm_up(self) -> dict:
         """Wait until a worker is ready; return its ready message (with the isolation report)."""
-        worker = self._acquire()
-        try:
-            ready = worker.wait_ready()
-        except BaseException:
-            self._discard(worker)
-            raise
+        worker = self._ready_worker()
+        ready = worker.ready
         self.isolation_report = ready["isolation"]
         self._release(worker, retire=False)
         return ready
 
     def validate(self, source: str, num_keypoints: int, horizon: int) -> dict:
         """Run the worker-side checks; return the worker's answer or raise ProgramRejected."""
-        worker = self._acquire()
+        worker = self._ready_worker()
         self.stats["validated"] += 1
         try:
             answer = worker.request(source, num_keypoints, horizon)

@@ -279,7 +279,7 @@ def _check_structure(tree: ast.Module, limits: StaticLimits):
 
 
 def _check_signature(fn: ast.FunctionDef | ast.AsyncFunctionDef, index: int) -> None:
-    bad = "must be `def {}(keypoints, action_sequence):`".format(fn.name)
+    bad = f"must be `def {fn.name}(keypoints, action_sequence):`"
     if isinstance(fn, ast.AsyncFunctionDef):
         reject("structure", f"{fn.name} is async; it {bad}", fn, stage=index)
     a = fn.args

@@ -73,7 +73,8 @@ def handle(request: dict, settings) -> dict:
                 description = trace_stage(fn, keypoints, traj[:1], settings.graph)
             except GraphTooLarge as exc:
                 raise ProgramRejected("resource", f"{name}: traced graph too large: {exc} (a "
-                                      "long Python loop? use tensor operations).", stage=index)
+                                      "long Python loop? use tensor operations).",
+                                      stage=index) from None
             except GraphError as exc:
                 raise ProgramRejected("forbidden", f"{name}: {exc}", stage=index) from None
             except Exception as exc:  # noqa: BLE001 - program code raised while tracing
@@ -140,8 +141,8 @@ def main(argv: list[str]) -> int:
     import torch
 
     torch.set_num_threads(1)
-    import torch.fx.experimental.proxy_tensor  # noqa: F401 - loaded before lockdown
     import torch.func  # noqa: F401
+    import torch.fx.experimental.proxy_tensor  # noqa: F401 - loaded before lockdown
 
     from rewards.isolation import apply_isolation
 

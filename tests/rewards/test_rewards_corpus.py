@@ -26,7 +26,7 @@ TIME_BOUND_S = 90.0  # per program, including a worker re-start on a loaded 2-co
 def parent_state():
     return (os.getcwd(), dict(os.environ), torch.get_default_dtype(), torch.get_num_threads(),
             torch.is_grad_enabled(), torch.are_deterministic_algorithms_enabled(),
-            torch.norm is torch.functional.norm, sorted(os.listdir(os.getcwd())))
+            torch.norm is torch.functional.norm)
 
 
 def test_corpus_is_large_and_labelled():

@@ -162,6 +162,7 @@ def test_aggregate_counts_only_finished_episodes():
     assert row["n"] == 1
 
 
+@pytest.mark.slow  # starting Ray takes 5-30 s on a busy 2-core machine
 def test_ray_and_local_agree(tmp_path):
     pytest.importorskip("ray")  # optional extra: pip install "vls[ray]"
     from vls.evaluation import RayBackend

@@ -4,8 +4,10 @@ The base policies see only the simulator state (``docs/INTERFACES.md``): ``qpos 
 ``gripper (1,)``, ``ee_pos (3,)``, ``objects (S, 4)`` rows ``[x, y, z, kind]`` and
 ``object_mask (S,)``. Slots are encoded one by one (absolute position, position relative to the
 end effector, one-hot kind), mixed by one layer of masked self-attention so each slot knows its
-neighbours, and pooled with a masked max and mean. Empty slots never influence the result and
-the output does not depend on slot order, so distractors can fill any free slot.
+neighbours, and pooled three ways: attention with a query computed from the proprioception
+(so the slot the arm is heading for can pass its exact coordinates on), a masked max and a
+masked mean. Empty slots never influence the result and the output does not depend on slot
+order, so distractors can fill any free slot.
 
 Inputs here are already normalized (``vls.policies.normalizer``); no instruction is encoded.
 """
@@ -42,7 +44,9 @@ class ObsEncoder(nn.Module):
         self.attn = nn.MultiheadAttention(hidden, num_heads, batch_first=True)
         self.attn_norm = nn.LayerNorm(hidden)
         self.slot_mlp = nn.Sequential(nn.Linear(hidden, hidden), nn.Mish(), nn.Linear(hidden, hidden))
-        self.out = nn.Sequential(nn.Linear(3 * hidden, out_dim), nn.Mish(), nn.Linear(out_dim, out_dim))
+        self.pool_query = nn.Linear(hidden, hidden)
+        self.pool_attn = nn.MultiheadAttention(hidden, num_heads, batch_first=True)
+        self.out = nn.Sequential(nn.Linear(4 * hidden, out_dim), nn.Mish(), nn.Linear(out_dim, out_dim))
 
     def forward(
         self, proprio: Tensor, slots_xyz: Tensor, slots_rel: Tensor, kinds: Tensor, mask: Tensor,
@@ -68,4 +72,7 @@ class ObsEncoder(nn.Module):
         hmax = torch.where(valid[..., None], h, torch.full_like(h, neg)).amax(dim=1)
         hmax = torch.where(any_valid, hmax, torch.zeros_like(hmax))
         hmean = (h * m).sum(dim=1) / m.sum(dim=1).clamp_min(1.0)
-        return self.out(torch.cat([p, hmax, hmean], dim=-1))
+        hq, _ = self.pool_attn(self.pool_query(p)[:, None, :], h, h, key_padding_mask=key_mask,
+                               need_weights=False)
+        hq = torch.where(any_valid, hq[:, 0], torch.zeros_like(hmean))
+        return self.out(torch.cat([p, hq, hmax, hmean], dim=-1))
