@@ -11,7 +11,8 @@ Description format (``FORMAT``)::
 
     {"format": "vls-reward-graph/1",
      "float_dtype": "float32",                      # the dtype the trace ran in
-     "inputs": [{"name": "keypoints", "shape": [K, 3]}, {"name": "traj", "shape": [1, T, 3]}],
+     "inputs": [{"name": "keypoints", "shape": [K, 3]}, {"name": "traj", "shape": [2, T, 3]}],
+     "particle": {"batch": 2, "scale": 1.0},        # see "Per-particle semantics"
      "constants": {"c0": {"dtype": "int64", "shape": [1], "data": [0]}},
      "nodes": [{"name": "n0", "op": "aten.index.Tensor", "args": [{"ref": "keypoints"},
                 [{"ref": "c0"}]], "kwargs": {}, "shape": [1, 3]}, ...],
@@ -22,13 +23,16 @@ Argument encoding: numbers, booleans, null and lists as themselves; a tensor pro
 ``{"device": "cpu"}``, ``{"layout": "strided"}``, ``{"memory_format": name}``,
 ``{"str": word}`` (short lowercase option words such as a rounding mode).
 
-Per-particle semantics. A stage is traced with a batch of ONE trajectory, traj (1, T, 3), so the
-graph computes r_b = R_s(P, traj[b:b+1]) for one particle. ``per_particle`` evaluates it for all
-B particles at once with ``torch.func.vmap`` over the particle dimension, giving (B,) values
-whose gradient w.r.t. traj[b] is exactly dr_b/dtraj[b]. For a program in the paper's format,
-which returns the mean over the batch of independent per-particle terms, r_b is that term and
-mean_b r_b equals the program's own value on the whole batch (the worker verifies this,
-so a program that mixes particles is rejected instead of being silently reinterpreted).
+Per-particle semantics. A stage is traced on a batch holding ONE particle's trajectory twice,
+traj (2, T, 3) = [x_b, x_b] (``"particle": {"batch": 2, "scale": s}``), so the graph computes
+r_b = s * R_s(P, [x_b, x_b]): for a program in the paper's format, which returns the mean over
+the batch of independent per-particle terms g, that is exactly g(x_b) (s = 1; s = 1/2 for a
+program returning the sum). A batch of two rather than one keeps batch-shaped code such as a
+bare ``.squeeze()`` working. ``per_particle`` evaluates it for all B particles at once with
+``torch.func.vmap`` over the particle dimension, giving (B,) values whose gradient w.r.t.
+traj[b] is exactly dg/dx_b (the two copies' gradients add up). The worker verifies that the
+program's value on a whole batch is the mean (or sum) of these, so a program that mixes
+particles is rejected instead of being silently reinterpreted.
 
 Dtype and device. Tensors that the trace created in ``float_dtype`` (constants, factory calls,
 ``.float()``) are created in the floating dtype of the inputs at replay, and every device
@@ -38,14 +42,20 @@ float32 or float64.
 
 from __future__ import annotations
 
+import logging
 import math
 import operator
 import re
+import threading
 from dataclasses import dataclass
 
 import torch
 
+logger = logging.getLogger(__name__)
+
 FORMAT = "vls-reward-graph/1"
+MAX_BATCHED_GRAPHS = 8  # cached batched graphs per stage (one per batch size, dtype, device)
+_TRACE_LOCK = threading.Lock()
 
 # ATen operator packets a reward graph may contain (any overload except out= variants).
 # Pure tensor math only: no in-place ops (trailing "_"), no random sampling, no copy_/set_,
@@ -94,14 +104,21 @@ class GraphTooLarge(GraphError):
 
 @dataclass(frozen=True)
 class GraphLimits:
-    """Bounds on a graph description (checked before replay)."""
+    """Bounds on a graph description (checked before replay).
+
+    Element counts are per particle (the graph runs on one trajectory): max_node_elements for
+    any single tensor, max_total_elements for all tensors the graph creates together, which
+    bounds the memory a replay can take in this process.
+    """
 
     max_nodes: int = 20_000
     max_constant_elements: int = 1_000_000
-    max_node_elements: int = 10_000_000
+    max_node_elements: int = 1_000_000
+    max_total_elements: int = 4_000_000
 
     def __post_init__(self):
-        for name in ("max_nodes", "max_constant_elements", "max_node_elements"):
+        for name in ("max_nodes", "max_constant_elements", "max_node_elements",
+                     "max_total_elements"):
             if getattr(self, name) < 1:
                 raise ValueError(f"GraphLimits.{name} must be >= 1")
 
@@ -196,8 +213,9 @@ INPUT_NAMES = ("keypoints", "traj")
 
 
 def trace_stage(fn, keypoints: torch.Tensor, traj: torch.Tensor,
-                limits: GraphLimits | None = None) -> dict:
-    """Trace ``fn(keypoints (K,3), traj (1,T,3))`` into ATen ops and describe it.
+                limits: GraphLimits | None = None, scale: float = 1.0) -> dict:
+    """Trace ``fn(keypoints (K,3), traj (n,T,3))`` into ATen ops and describe it; ``traj``
+    is one particle repeated n times and ``scale`` turns the output into its own reward.
 
     Exceptions raised by ``fn`` propagate unchanged (the caller classifies them); the
     data-dependent-value error of make_fx (float()/if on a tensor) is a RuntimeError whose
@@ -207,7 +225,9 @@ def trace_stage(fn, keypoints: torch.Tensor, traj: torch.Tensor,
 
     gm = make_fx(fn, tracing_mode="real")(keypoints, traj)
     remove_internal_mutations(gm)
-    return describe_graph(gm, INPUT_NAMES, limits)
+    description = describe_graph(gm, INPUT_NAMES, limits)
+    description["particle"] = {"batch": int(traj.shape[0]), "scale": float(scale)}
+    return description
 
 
 def describe_graph(gm: torch.fx.GraphModule, input_names: tuple[str, str] = INPUT_NAMES,
@@ -281,7 +301,8 @@ def describe_graph(gm: torch.fx.GraphModule, input_names: tuple[str, str] = INPU
     if output is None or len(inputs) != 2:
         raise GraphError("graph has no output or not two inputs")
     return {"format": FORMAT, "float_dtype": DTYPE_NAMES[float_dtype or torch.float32],
-            "inputs": inputs, "constants": constants, "nodes": nodes, "output": output}
+            "inputs": inputs, "particle": {"batch": inputs[1]["shape"][0], "scale": 1.0},
+            "constants": constants, "nodes": nodes, "output": output}
 
 
 def _encode_float(x: float):
@@ -357,19 +378,23 @@ _FLOAT = _Marker("float_dtype")
 class ReplayGraph:
     """A validated stage graph, run with this process's own ATen ops and ordinary autograd.
 
-    ``__call__(keypoints (K,3), traj (1,T,3)) -> ()``; ``per_particle(keypoints (K,3),
-    traj (B,T,3)) -> (B,)``.
+    ``__call__(keypoints (K,3), traj (n,T,3)) -> ()`` runs the graph as traced (n = the
+    traced batch); ``per_particle(keypoints (K,3), traj (B,T,3)) -> (B,)`` gives each
+    particle's own reward.
     """
 
     def __init__(self, description: dict, nodes, constants, output: str, input_shapes,
-                 float_dtype: torch.dtype):
+                 float_dtype: torch.dtype, particle_batch: int = 1, scale: float = 1.0):
         self.description = description
         self._nodes = nodes
         self._constants = constants  # name -> (cpu tensor, is traced float dtype)
         self._output = output
         self.input_shapes = input_shapes
         self.float_dtype = float_dtype
+        self.particle_batch = particle_batch
+        self.scale = scale
         self._cache: dict = {}
+        self._batched: dict = {}
 
     @property
     def num_ops(self) -> int:
@@ -396,6 +421,15 @@ class ReplayGraph:
             name = _name(item.get("name") if isinstance(item, dict) else None)
             shapes.append(_shape(item.get("shape"), limits))
             known.add(name)
+        particle = data.get("particle", {"batch": 1, "scale": 1.0})
+        if not isinstance(particle, dict) or set(particle) != {"batch", "scale"}:
+            raise GraphError("particle must be {'batch': n, 'scale': s}")
+        batch, scale = particle["batch"], particle["scale"]
+        if type(batch) is not int or not 1 <= batch <= 8 or len(shapes[1]) != 3 \
+                or shapes[1][0] != batch or shapes[1][2] != 3:
+            raise GraphError(f"traj input shape {shapes[1]} does not fit a particle batch {batch}")
+        if not isinstance(scale, (int, float)) or isinstance(scale, bool) or not 0 < scale <= 1:
+            raise GraphError(f"bad particle scale {scale!r}")
         constants = {}
         n_const = 0
         consts = data.get("constants", {})
@@ -421,6 +455,7 @@ class ReplayGraph:
             tensor = torch.tensor(values, dtype=dtype).reshape(shape)
             constants[name] = (tensor, dtype == float_dtype)
             known.add(name)
+        total = n_const
         raw_nodes = data.get("nodes")
         if not isinstance(raw_nodes, list) or len(raw_nodes) > limits.max_nodes:
             raise GraphTooLarge(f"nodes must be a list of at most {limits.max_nodes} operations")
@@ -442,14 +477,17 @@ class ReplayGraph:
                     raise GraphError(f"node {name!r}: bad keyword {key!r}")
                 kwargs[key] = _decode(raw, known, float_dtype)
             shape = item.get("shape")
-            if shape is not None:
-                if shape and isinstance(shape[0], list):
-                    shape = tuple(_shape(s, limits) for s in shape)
-                else:
-                    shape = _shape(shape, limits)
-                    if math.prod(shape) > limits.max_node_elements:
-                        raise GraphTooLarge(f"node {name!r} would hold {math.prod(shape)} elements;"
-                                         f" the limit is {limits.max_node_elements}")
+            if not isinstance(shape, list):
+                raise GraphError(f"node {name!r} has no recorded output shape")
+            if shape and isinstance(shape[0], list):
+                shape = tuple(_shape(s, limits) for s in shape)
+                total += sum(math.prod(s) for s in shape)
+            else:
+                shape = _shape(shape, limits)
+                total += math.prod(shape)
+            if total > limits.max_total_elements:
+                raise GraphTooLarge(f"the graph's tensors would hold more than "
+                                    f"{limits.max_total_elements} elements per particle")
             if fn is operator.getitem and not (len(args) == 2 and isinstance(args[0], _Ref)
                                                and type(args[1]) is int):
                 raise GraphError(f"node {name!r}: getitem takes (node, int)")
@@ -458,16 +496,20 @@ class ReplayGraph:
         output = data.get("output")
         if output not in known:
             raise GraphError("graph output refers to an unknown node")
-        return cls(data, tuple(nodes), constants, output, tuple(shapes), float_dtype)
+        return cls(data, tuple(nodes), constants, output, tuple(shapes), float_dtype,
+                   batch, float(scale))
 
     def __call__(self, keypoints: torch.Tensor, traj: torch.Tensor) -> torch.Tensor:
-        """Run the graph on keypoints (K,3) and ONE trajectory traj (1,T,3) -> 0-dim reward."""
+        """Run the graph as traced: keypoints (K,3), traj (n,T,3) -> 0-dim value."""
         dtype = torch.promote_types(keypoints.dtype, traj.dtype)
         if not dtype.is_floating_point:
             raise TypeError(f"keypoints/traj must be floating point, got {dtype}")
         device = traj.device
         env: dict[str, object] = {}
-        for (name, _), value in zip(self._input_items(), (keypoints, traj), strict=True):
+        for (name, shape), value in zip(self._input_items(), (keypoints, traj), strict=True):
+            if list(value.shape) != list(shape):
+                raise ValueError(f"graph input {name} must have shape {tuple(shape)}, got "
+                                 f"{tuple(value.shape)}")
             env[name] = value
         for name, (tensor, is_float) in self._constants.items():
             env[name] = self._constant(name, tensor, is_float, dtype, device)
@@ -476,16 +518,59 @@ class ReplayGraph:
             args = _bind(node.args, env, context)
             kwargs = _bind(node.kwargs, env, context)
             value = node.fn(*args, **kwargs)
-            if node.shape is not None and isinstance(value, torch.Tensor) \
-                    and tuple(value.shape) != node.shape:
-                raise GraphError(f"node {node.name}: shape {tuple(value.shape)} differs from the "
+            if _shape_of(value) != node.shape:
+                raise GraphError(f"node {node.name}: shape {_shape_of(value)} differs from the "
                                  f"traced shape {node.shape}")
             env[node.name] = value
         return env[self._output]
 
     def per_particle(self, keypoints: torch.Tensor, traj: torch.Tensor) -> torch.Tensor:
-        """Rewards of every particle: keypoints (K,3), traj (B,T,3) -> (B,)."""
-        return torch.func.vmap(self, in_dims=(None, 0))(keypoints, traj.unsqueeze(1))
+        """Rewards of every particle: keypoints (K,3), traj (B,T,3) -> (B,).
+
+        The first call for a (B, dtype, device) traces this graph's own vmap-ed replay once
+        into a batched ATen graph (our ops only: no program code is involved) and checks it
+        against the vmap result; later calls run that graph, about twice as fast as vmap.
+        Inside functorch transforms, or where tracing fails, the vmap path runs instead.
+        """
+        key = (traj.shape[0], keypoints.dtype, traj.dtype, str(traj.device))
+        batched = self._batched.get(key)
+        if batched is None and _traceable(keypoints, traj):
+            batched = self._build_batched(key, keypoints, traj)
+        if batched:
+            return batched(keypoints, traj)
+        return self.per_particle_vmap(keypoints, traj)
+
+    def per_particle_vmap(self, keypoints: torch.Tensor, traj: torch.Tensor) -> torch.Tensor:
+        """The reference per-particle path: ``torch.func.vmap`` over this graph's replay,
+        with every traced shape checked. Same result as ``per_particle``, no caching."""
+        n, scale = self.particle_batch, self.scale
+
+        def one_particle(kp: torch.Tensor, x: torch.Tensor) -> torch.Tensor:  # x (1,T,3)
+            value = self(kp, x.expand(n, -1, -1))
+            return value * scale if scale != 1.0 else value
+
+        return torch.func.vmap(one_particle, in_dims=(None, 0))(keypoints, traj.unsqueeze(1))
+
+    def _build_batched(self, key, keypoints: torch.Tensor, traj: torch.Tensor):
+        from torch.fx.experimental.proxy_tensor import make_fx
+
+        kp, tr = keypoints.detach(), traj.detach()
+        try:
+            def replay(keypoints_, traj_):
+                return self.per_particle_vmap(keypoints_, traj_)
+
+            with _TRACE_LOCK:
+                gm = make_fx(replay)(kp, tr)
+            with torch.no_grad():
+                ok = torch.allclose(gm(kp, tr), self.per_particle_vmap(kp, tr), rtol=1e-6, atol=1e-7,
+                                    equal_nan=True)
+        except Exception as exc:  # noqa: BLE001 - fall back to vmap, which is always exact
+            logger.debug("batched reward graph unavailable for %s: %s", key, exc)
+            ok, gm = False, None
+        if len(self._batched) >= MAX_BATCHED_GRAPHS:
+            self._batched.pop(next(iter(self._batched)))
+        self._batched[key] = gm if ok else False
+        return self._batched[key]
 
     def _input_items(self):
         return [(item["name"], item["shape"]) for item in self.description["inputs"]]
@@ -497,6 +582,23 @@ class ReplayGraph:
             value = tensor.to(device=device, dtype=dtype if is_float else tensor.dtype)
             self._cache[key] = value
         return value
+
+
+def _shape_of(value):
+    if isinstance(value, torch.Tensor):
+        return tuple(value.shape)
+    if isinstance(value, (list, tuple)) and all(isinstance(v, torch.Tensor) for v in value):
+        return tuple(tuple(v.shape) for v in value)
+    return None
+
+
+def _traceable(*tensors: torch.Tensor) -> bool:
+    """False inside functorch transforms or tracing (wrapped tensors cannot be re-traced)."""
+    try:
+        from torch._C._functorch import is_functorch_wrapped_tensor
+    except ImportError:
+        return False
+    return not any(is_functorch_wrapped_tensor(t) or type(t) is not torch.Tensor for t in tensors)
 
 
 def _name(value) -> str:
@@ -513,7 +615,7 @@ def _dtype(value) -> torch.dtype:
 
 def _shape(value, limits: GraphLimits) -> tuple[int, ...]:
     if not isinstance(value, list) or len(value) > 8 \
-            or not all(type(v) is int and 0 <= v <= limits.max_node_elements for v in value):
+            or not all(type(v) is int and v >= 0 for v in value):
         raise GraphError(f"bad shape {value!r}")
     if math.prod(value) > limits.max_node_elements:
         raise GraphTooLarge(f"shape {value} exceeds {limits.max_node_elements} elements")

@@ -8,7 +8,7 @@ workspace) the stage must
 - be finite, and have a finite gradient w.r.t. the trajectories,
 - be deterministic: a second run gives bit-identical value and gradient,
 - treat particles independently: its value on the batch equals the mean (the paper's
-  ``reward.mean()``) or the sum of its values on each trajectory alone,
+  ``reward.mean()``) or the sum of its per-particle values,
 
 and over all probe scenes its gradient must not be identically zero (a reward that cannot
 steer is an error, not a no-op). Failures raise ProgramRejected with reason ``contract``,
@@ -26,6 +26,18 @@ import torch
 
 from rewards.errors import ProgramRejected
 from rewards.static_check import PROGRAM_FILENAME
+
+# A particle's own reward is the stage evaluated on a batch holding that one trajectory
+# TRACE_BATCH times: f([x, x]) equals g(x) for a program returning the mean over the batch of
+# independent per-particle terms g, and 2 g(x) for one returning the sum (scale 1/2). A batch
+# of two, not one, keeps batch-shaped code working: `.squeeze()` would drop a batch of one.
+TRACE_BATCH = 2
+FORM_SCALE = {"mean": 1.0, "sum": 1.0 / TRACE_BATCH}
+
+
+def particle_batch(traj_b: torch.Tensor) -> torch.Tensor:
+    """(1,T,3) or (T,3) -> (TRACE_BATCH,T,3): one particle repeated (a view, gradients add up)."""
+    return traj_b.reshape(1, *traj_b.shape[-2:]).expand(TRACE_BATCH, -1, -1)
 
 # Probe workspace (metres): a tabletop in front of the robot base.
 WORKSPACE_LOW = (0.25, -0.35, 0.0)
@@ -158,12 +170,24 @@ def _value_and_grad(fn, stage, name, source, keypoints, traj):
 
 @dataclass
 class StageProbe:
-    """What probing found for one stage, on the first probe scene."""
+    """What probing found for one stage, on the first probe scene.
+
+    reward: the program's value on the batch; grad_norm: norm of its gradient w.r.t. the
+    batch; form: "mean" or "sum", how the program combines its particles; per_particle: each
+    particle's own reward (see TRACE_BATCH).
+    """
 
     reward: float
     grad_norm: float
-    form: str  # "mean" or "sum": how the program combines its particles
+    form: str
     per_particle: list[float]
+
+
+def per_particle_direct(fn: Callable, keypoints: torch.Tensor, traj: torch.Tensor,
+                        form: str) -> torch.Tensor:
+    """Each particle's own reward by running ``fn`` once per particle: (B,T,3) -> (B,)."""
+    return torch.stack([fn(keypoints, particle_batch(traj[b])) for b in range(traj.shape[0])]) \
+        * FORM_SCALE[form]
 
 
 def probe_stage(fn: Callable, stage: int, name: str, source: str | None, num_keypoints: int,
@@ -179,20 +203,22 @@ def probe_stage(fn: Callable, stage: int, name: str, source: str | None, num_key
                                   "same input differ (random numbers are not allowed in a "
                                   "reward).", stage=stage)
         any_grad = any_grad or bool((grad != 0).any())
-        singles = []
+        raw = []
         for b in range(traj.shape[0]):
-            value = _call(fn, stage, name, source, keypoints, traj[b:b + 1], "probing one particle")
-            singles.append(check_output(value, stage, name, "for a single trajectory").detach())
-        singles = torch.stack(singles)
-        form = _combination(out, singles, cfg)
+            value = _call(fn, stage, name, source, keypoints, particle_batch(traj[b]),
+                          "probing one particle")
+            raw.append(check_output(value, stage, name, "for a single particle").detach())
+        raw = torch.stack(raw)
+        form = _combination(out, raw, cfg)
         if form is None:
             raise ProgramRejected(
                 "contract", f"{name} mixes particles: its value on a batch of {traj.shape[0]} "
-                f"trajectories ({out.item():.6g}) is neither the mean ({singles.mean().item():.6g})"
-                f" nor the sum of its values on each trajectory alone. Compute one reward per "
-                "trajectory, shape (B,), and return reward.mean().", stage=stage)
+                f"trajectories ({out.item():.6g}) is neither the mean ({raw.mean().item():.6g}) "
+                "nor the sum of its per-trajectory values. Compute one reward per trajectory, "
+                "shape (B,), and return reward.mean().", stage=stage)
         if scene == 0:
-            result = StageProbe(float(out), float(grad.norm()), form, singles.tolist())
+            per_particle = (raw * FORM_SCALE[form]).tolist()
+            result = StageProbe(float(out), float(grad.norm()), form, per_particle)
     if not any_grad:
         raise ProgramRejected("contract", f"{name}'s gradient w.r.t. action_sequence is zero "
                               f"on every probe trajectory, so it cannot steer (saturated clamp, "
@@ -200,10 +226,11 @@ def probe_stage(fn: Callable, stage: int, name: str, source: str | None, num_key
     return result
 
 
-def _combination(out: torch.Tensor, singles: torch.Tensor, cfg: ProbeConfig) -> str | None:
+def _combination(out: torch.Tensor, raw: torch.Tensor, cfg: ProbeConfig) -> str | None:
+    """'mean' if out = mean_b raw_b, 'sum' if out = sum_b raw_b * FORM_SCALE['sum'], else None."""
     out = out.double()
-    singles = singles.double()
-    for form, value in (("mean", singles.mean()), ("sum", singles.sum())):
+    raw = raw.double()
+    for form, value in (("mean", raw.mean()), ("sum", raw.sum() * FORM_SCALE["sum"])):
         if torch.allclose(out, value, rtol=cfg.rtol, atol=cfg.atol):
             return form
     return None

@@ -16,13 +16,15 @@ The generated source is never executed in this process, unless ``trust=True`` (t
 ``--trust-generated-code``), which skips layers 2-3 and runs the stage functions here directly;
 it is meant for programs a user wrote, is off by default and logs a warning every time.
 
-Per-particle rewards. ``reward`` returns R_s(P, traj[b]) for each particle b, i.e. the stage
-evaluated on that particle's trajectory alone (batch of one), for all particles at once. For a
-program in the paper's format (``return reward.mean()`` over independent per-particle terms),
-these are exactly its per-particle terms: their mean is the program's own value on the batch
-and the gradient of ``reward(...)[b]`` w.r.t. traj[b] is B times the gradient of the program's
-batch mean. The worker rejects programs whose batch value is not the mean (or sum) of the
-per-trajectory values, so this reading is never a silent reinterpretation.
+Per-particle rewards. ``reward`` returns each particle's own reward r_b: the stage evaluated
+on a batch that holds only particle b's trajectory (twice, so batch-shaped code such as a bare
+``.squeeze()`` keeps its meaning; see ``rewards.probe.TRACE_BATCH``), for all particles at once.
+For a program in the paper's format (``return reward.mean()`` over independent per-particle
+terms) r_b is exactly its term for particle b: mean_b r_b is the program's own value on the
+batch, and the gradient of r_b w.r.t. traj[b] is B times the gradient of that batch mean
+(programs returning the batch sum are scaled to the same r_b). The worker rejects programs
+whose batch value is not the mean (or sum) of the per-particle values, so this reading is
+never a silent reinterpretation of a program that couples its particles.
 """
 
 from __future__ import annotations
@@ -35,7 +37,15 @@ import torch
 
 from rewards.errors import REASONS, ProgramRejected
 from rewards.graph import GraphError, GraphLimits, GraphTooLarge, ReplayGraph
-from rewards.probe import ProbeConfig, StageProbe, probe_scenes, probe_stage
+from rewards.probe import (
+    FORM_SCALE,
+    ProbeConfig,
+    StageProbe,
+    particle_batch,
+    per_particle_direct,
+    probe_scenes,
+    probe_stage,
+)
 from rewards.static_check import StaticLimits, check_source, compile_checked
 
 logger = logging.getLogger(__name__)
@@ -145,16 +155,23 @@ class RewardProgram:
 
 
 class _DirectStage:
-    """A stage function run in this process (trusted mode), per particle via vmap."""
+    """A stage function run in this process (trusted mode), per particle as in
+    ``rewards.probe.particle_batch``: vectorized with vmap, or one particle at a time."""
 
-    def __init__(self, fn: Callable, vectorized: bool):
+    def __init__(self, fn: Callable, form: str, vectorized: bool):
         self.fn = fn
+        self.form = form
         self.vectorized = vectorized
 
     def per_particle(self, keypoints: torch.Tensor, traj: torch.Tensor) -> torch.Tensor:
-        if self.vectorized:
-            return torch.func.vmap(self.fn, in_dims=(None, 0))(keypoints, traj.unsqueeze(1))
-        return torch.stack([self.fn(keypoints, traj[b:b + 1]) for b in range(traj.shape[0])])
+        if not self.vectorized:
+            return per_particle_direct(self.fn, keypoints, traj, self.form)
+        scale = FORM_SCALE[self.form]
+
+        def one(kp: torch.Tensor, x: torch.Tensor) -> torch.Tensor:
+            return self.fn(kp, particle_batch(x)) * scale
+
+        return torch.func.vmap(one, in_dims=(None, 0))(keypoints, traj.unsqueeze(1))
 
 
 def compile_program(source: str, num_keypoints: int, horizon: int, trust: bool = False, *,
@@ -213,7 +230,7 @@ def _cross_check(graph: ReplayGraph, probe: StageProbe, index: int, num_keypoint
     """Replay on the worker's first probe scene; the values must match what it reported."""
     keypoints, traj = probe_scenes(num_keypoints, horizon, cfg)[0]
     with torch.no_grad():
-        mine = graph.per_particle(keypoints, traj)
+        mine = graph.per_particle_vmap(keypoints, traj)
     theirs = torch.tensor(probe.per_particle, dtype=mine.dtype)
     if mine.shape != theirs.shape or not torch.allclose(mine, theirs, rtol=1e-4, atol=1e-6):
         raise ProgramRejected("contract", f"stage {index}: the replayed graph disagrees with "
@@ -229,7 +246,7 @@ def _compile_trusted(checked, num_keypoints: int, horizon: int, cfg: ProbeConfig
         fn = namespace[name]
         probe = probe_stage(fn, index, name, checked.source, num_keypoints, horizon, cfg)
         keypoints, traj = probe_scenes(num_keypoints, horizon, cfg)[0]
-        stage = _DirectStage(fn, vectorized=True)
+        stage = _DirectStage(fn, probe.form, vectorized=True)
         try:
             ok = torch.allclose(stage.per_particle(keypoints, traj).detach(),
                                 torch.tensor(probe.per_particle), rtol=1e-4, atol=1e-6)
@@ -237,7 +254,7 @@ def _compile_trusted(checked, num_keypoints: int, horizon: int, cfg: ProbeConfig
             ok = False
         if not ok:
             logger.info("stage %d: vmap unavailable, evaluating particles one by one", index)
-            stage = _DirectStage(fn, vectorized=False)
+            stage = _DirectStage(fn, probe.form, vectorized=False)
         stages.append(stage)
         probes.append(probe)
     return RewardProgram(checked.source, num_keypoints, horizon, stages, probes, trusted=True,

@@ -46,10 +46,11 @@ def handle(request: dict, settings) -> dict:
     import torch
 
     from rewards.errors import ProgramRejected
-    from rewards.graph import GraphError, GraphTooLarge, ReplayGraph, trace_stage
+    from rewards.graph import GraphError, GraphTooLarge, trace_stage
     from rewards.probe import (
-        check_output,
+        FORM_SCALE,
         is_memory_error,
+        particle_batch,
         probe_scenes,
         probe_stage,
         rejection_from_exception,
@@ -69,11 +70,14 @@ def handle(request: dict, settings) -> dict:
             fn = namespace[name]
             probe = probe_stage(fn, index, name, source, num_keypoints, horizon, settings.probe)
             keypoints, traj = probe_scenes(num_keypoints, horizon, settings.probe)[0]
+            one = particle_batch(traj[0]).contiguous()
             try:
-                description = trace_stage(fn, keypoints, traj[:1], settings.graph)
+                description = trace_stage(fn, keypoints, one, settings.graph,
+                                          scale=FORM_SCALE[probe.form])
             except GraphTooLarge as exc:
-                raise ProgramRejected("resource", f"{name}: traced graph too large: {exc} (a "
-                                      "long Python loop? use tensor operations).",
+                raise ProgramRejected("resource", f"{name}: traced graph too large: {exc}; a "
+                                      "reward needs few operations on small tensors (no long "
+                                      "Python loops, no huge intermediates).",
                                       stage=index) from None
             except GraphError as exc:
                 raise ProgramRejected("forbidden", f"{name}: {exc}", stage=index) from None
@@ -81,12 +85,13 @@ def handle(request: dict, settings) -> dict:
                 if "_local_scalar_dense" in str(exc) or "data-dependent" in str(exc):
                     raise ProgramRejected(
                         "contract", f"{name} turns a tensor into a Python value (float(), int(), "
-                        "bool(), `if`/`and`/`or` on a tensor): the reward would not follow the "
-                        "trajectory. Keep values as tensors and use torch.where.",
+                        "bool(), `if`/`and`/`or` on a tensor, torch.tensor() of tensor elements): "
+                        "the reward would not follow the trajectory. Keep values as tensors and "
+                        "use torch.where and torch.stack.",
                         stage=index) from None
                 raise rejection_from_exception(exc, index, name, source, "tracing") from None
-            _verify_replay(fn, index, name, source, description, num_keypoints, horizon,
-                           settings, ReplayGraph, check_output)
+            _verify_replay(fn, index, name, source, description, probe.form, num_keypoints,
+                           horizon, settings)
             stages.append({"stage": index, "graph": description, "probe": asdict(probe)})
         answer.update(ok=True, num_stages=checked.num_stages, stages=stages)
     except ProgramRejected as rej:
@@ -99,24 +104,34 @@ def handle(request: dict, settings) -> dict:
     return answer
 
 
-def _verify_replay(fn, index, name, source, description, num_keypoints, horizon, settings,
-                   ReplayGraph, check_output):
+def _verify_replay(fn, index, name, source, description, form, num_keypoints, horizon,
+                   settings):
     """Replay the description on fresh inputs; it must match direct per-particle execution."""
     import torch
 
     from rewards.errors import ProgramRejected
-    from rewards.probe import probe_scenes, rejection_from_exception
+    from rewards.graph import GraphError, GraphTooLarge, ReplayGraph
+    from rewards.probe import per_particle_direct, probe_scenes, rejection_from_exception
 
-    graph = ReplayGraph.from_dict(description, settings.graph)
+    try:
+        graph = ReplayGraph.from_dict(description, settings.graph)
+    except GraphTooLarge as exc:
+        raise ProgramRejected("resource", f"{name}: traced graph too large: {exc}",
+                              stage=index) from None
+    except GraphError as exc:
+        raise ProgramRejected("forbidden", f"{name}: {exc}", stage=index) from None
     scenes = probe_scenes(num_keypoints, horizon, settings.probe, seed_offset=7919)
     for keypoints, traj in scenes:
         x = traj.clone().requires_grad_(True)
-        direct = torch.stack([check_output(fn(keypoints, x[b:b + 1]), index, name)
-                              for b in range(x.shape[0])])
-        (g_direct,) = torch.autograd.grad(direct.sum(), x)
+        try:
+            direct = per_particle_direct(fn, keypoints, x, form)
+            (g_direct,) = torch.autograd.grad(direct.sum(), x)
+        except Exception as exc:  # noqa: BLE001 - program code raised on new inputs
+            raise rejection_from_exception(exc, index, name, source, "probing new inputs") \
+                from None
         y = traj.clone().requires_grad_(True)
         try:
-            replay = graph.per_particle(keypoints, y)
+            replay = graph.per_particle_vmap(keypoints, y)
             (g_replay,) = torch.autograd.grad(replay.sum(), y)
         except Exception as exc:  # noqa: BLE001
             raise rejection_from_exception(exc, index, name, source,

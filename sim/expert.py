@@ -12,7 +12,7 @@ Phases (each a TCP goal, a gripper command, a tolerance and a speed cap):
   until the fingers touch it, ``hold`` there briefly, ``retreat`` a few centimetres up.
 - ``place_cube``: ``approach`` above the cube with the fingers open, ``descend`` around it,
   ``grasp`` (close and wait), ``lift`` to a carry height that clears every object on the way,
-  ``carry`` above the target plate, ``lower`` until the cube is just above the plate,
+  ``carry`` above the target plate, ``lower`` until the cube touches the plate,
   ``release`` (open and wait), ``retreat`` up.
 
 A phase ends when the measured TCP is within its tolerance (and, for gripper phases, after a
@@ -59,8 +59,11 @@ class ExpertConfig:
     grasp_open: gripper command while approaching a grasp (0.75 -> 6 cm finger gap).
     carry_height: minimum TCP height while carrying; raised to clear taller objects on the way.
     clearance: free height kept between a carried cube (or the fingers) and other objects.
-    place_gap: cube bottom above the plate top when it is released.
+    place_depth: how far below the plate top the cube's lowest corner aims when lowering
+        (contact between cube and plate stops the descent first, so the cube is set down, not
+        dropped).
     retreat_height: rise after releasing.
+    min_room: gap [m] between gripper and neighbours that counts as enough when picking the yaw.
     tolerance / fine_tolerance: reach tolerance of transit / precise phases (measured TCP).
     fast_speed / slow_speed: speed caps of transit / contact phases.
     gripper_steps: control steps to wait for the fingers to close or open.
@@ -76,7 +79,8 @@ class ExpertConfig:
     grasp_open: float = 0.75
     carry_height: float = 0.14
     clearance: float = 0.04
-    place_gap: float = 0.006
+    place_depth: float = 0.008
+    min_room: float = 0.03
     retreat_height: float = 0.10
     tolerance: float = 0.012
     fine_tolerance: float = 0.004
@@ -90,7 +94,7 @@ class ExpertConfig:
                      "retreat_height", "tolerance", "fine_tolerance", "fast_speed", "slow_speed"):
             if not getattr(self, name) > 0:
                 raise ValueError(f"ExpertConfig.{name} must be > 0, got {getattr(self, name)!r}")
-        for name in ("touch_depth", "clearance", "place_gap"):
+        for name in ("touch_depth", "clearance", "place_depth", "min_room"):
             if getattr(self, name) < 0:
                 raise ValueError(f"ExpertConfig.{name} must be >= 0, got {getattr(self, name)!r}")
         if not 0.0 <= self.grasp_open <= 1.0:
@@ -187,12 +191,17 @@ class ScriptedExpert:
             out.append((self.env.object_position(o.name)[:2], o.footprint_radius, self._top(o.name)))
         return out
 
-    def _choose_yaw(self, name: str, opening: float, tcp_height: float) -> float:
+    def _choose_yaw(self, name: str, opening: float, tcp_height: float,
+                    carry_dir: np.ndarray | None = None) -> float:
         """TCP yaw aligned with cube ``name``'s faces, with the most room around the gripper.
 
-        opening: finger gap / 2 [m] used near the cube; tcp_height: lowest TCP height [m].
-        Of the two face-aligned finger axes, take the one whose pads (and palm, for objects
-        taller than the palm's lowest point) stay farthest from the other objects.
+        opening: finger gap / 2 [m] used near the cube; tcp_height: lowest TCP height [m];
+        carry_dir: optional xy direction (2,) the cube will be carried in.
+        Of the two face-aligned finger axes, take one whose pads (and palm, for objects taller
+        than the palm's lowest point) keep ``min_room`` from the other objects (else the one with
+        the most room); among those prefer the finger axis along ``carry_dir`` (a held cube
+        can swing about the finger axis, so accelerating across it tilts the cube), then the
+        smaller wrist turn.
         """
         center = self.env.object_position(name)[:2]
         base = _wrap_half_pi(_yaw_of(self.env.object_rotation(name)))
@@ -209,8 +218,11 @@ class ScriptedExpert:
                     palm = _segment_distance(xy, center - axis * PALM_HALF_LENGTH,
                                              center + axis * PALM_HALF_LENGTH)
                     room = min(room, palm - radius - PALM_HALF_WIDTH)
-            # prefer the smaller wrist turn when both leave enough room
-            score = min(room, 0.03) - 1e-3 * abs(yaw)
+            score = min(room, self.cfg.min_room) - 1e-3 * abs(yaw)
+            if carry_dir is not None and np.linalg.norm(carry_dir) > 1e-6:
+                d = carry_dir / np.linalg.norm(carry_dir)
+                across = abs(axis[0] * d[1] - axis[1] * d[0])  # |sin| of the angle between them
+                score -= 1e-2 * across
             if score > best_room:
                 best, best_room = yaw, score
         return float(best)
@@ -252,13 +264,12 @@ class ScriptedExpert:
         pos = env.object_position(cube)
         top = self._top(cube)
         half_gap = cfg.grasp_open * robot.FINGER_MAX_OPENING
-        self.yaw = self._choose_yaw(cube, half_gap, cfg.grasp_height)
+        plate_xy = env.object_position(plate)[:2]
+        self.yaw = self._choose_yaw(cube, half_gap, cfg.grasp_height, plate_xy - pos[:2])
         start = env.ee_position()[:2]
         hover = max(top + cfg.approach_height,
                     self._transit_height(start, pos[:2], PALM_HALF_LENGTH, cube) + PALM_BOTTOM)
-        plate_xy = env.object_position(plate)[:2]
         plate_top = self._top(plate)
-        # a carried cube hangs ~grasp_height below the TCP; the fingers reach as low as the TCP
         half = top - pos[2]  # cube half height
         # a carried cube's bottom hangs grasp_height below the TCP and is its lowest point
         carry = max(cfg.carry_height,
@@ -267,11 +278,14 @@ class ScriptedExpert:
         grasp_z = pos[2] - half + cfg.grasp_height
 
         def lower_goal() -> np.ndarray:
-            # where the cube sits in the hand decides how low the TCP goes
+            # where (and how tilted) the cube sits in the hand decides the TCP goal: the cube's
+            # centre goes over the plate's centre and its lowest corner just below the plate top
             tcp = env.ee_position()
-            cube_bottom = env.object_position(cube)[2] - half
-            drop = cube_bottom - (plate_top + cfg.place_gap)
-            return np.array([plate_xy[0], plate_xy[1], tcp[2] - drop])
+            center = env.object_position(cube)
+            corners = shape_mesh("box").vertices @ env.object_rotation(cube).T + center
+            drop = corners[:, 2].min() - (plate_top - cfg.place_depth)
+            xy = plate_xy + (tcp[:2] - center[:2])
+            return np.array([xy[0], xy[1], tcp[2] - drop])
 
         return [
             Phase("approach", lambda: np.array([pos[0], pos[1], hover]), cfg.grasp_open,
@@ -284,7 +298,8 @@ class ScriptedExpert:
                   cfg.slow_speed),
             Phase("carry", lambda: np.array([plate_xy[0], plate_xy[1], carry]), 0.0,
                   cfg.tolerance, cfg.fast_speed),
-            Phase("lower", lower_goal, 0.0, cfg.fine_tolerance, cfg.slow_speed),
+            Phase("lower", lower_goal, 0.0, 0.5 * cfg.fine_tolerance, cfg.slow_speed,
+                  until=lambda: env.in_contact(cube, plate)),
             Phase("release", lambda: env.ee_position(), 1.0, cfg.tolerance, cfg.slow_speed,
                   wait=cfg.gripper_steps),
             Phase("retreat", lambda: env.ee_position() + [0, 0, cfg.retreat_height], 1.0,

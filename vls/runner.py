@@ -305,7 +305,15 @@ class EpisodeResult:
 
 
 def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> EpisodeResult:
-    """Run one closed-loop episode with scene and sampler seeds from ``seed``."""
+    """Run one closed-loop episode with scene and sampler seeds from ``seed``.
+
+    ``result.record`` is the episode's row of summary.json: ``seed``, ``success``, ``steps``
+    (control steps executed), ``vlm_queries`` (every request sent to the VLM: reward generation
+    with its repairs, plus stage queries), ``stages`` (the stage of each chunk with repeats
+    collapsed, 0 = every stage done; empty when unsteered), ``outcome`` (``env.outcome()``),
+    ``chunk_ms_median`` (sampling time per chunk), ``error`` (None here), and ``steered``,
+    ``chunks``, ``instruction``, ``notes`` (e.g. why it ran unsteered).
+    """
     import torch
 
     from perception.annotate import annotate
@@ -478,16 +486,13 @@ def save_episode(result: EpisodeResult, folder: str | Path, *, record: bool = Tr
     return paths
 
 
-def failed_record(seed: int, exc: BaseException) -> dict[str, Any]:
-    return {"seed": int(seed), "success": False, "steps": 0, "vlm_queries": 0, "stages": [], "outcome": {},
-            "chunk_ms_median": None, "error": f"{type(exc).__name__}: {exc}"}
-
-
 def run_episodes(cfg: RunConfig, out_dir: str | Path | None, *, progress: bool = True) -> dict[str, Any]:
     """Episodes ``seed .. seed + episodes - 1``; writes summary.json, config.yaml, episodes/NNNN/.
 
     An episode that raises is recorded with its error and the run goes on.
     """
+    from vls.evaluation.episode import error_record
+
     out = Path(out_dir) if out_dir is not None else None
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
@@ -510,7 +515,7 @@ def run_episodes(cfg: RunConfig, out_dir: str | Path | None, *, progress: bool =
                     save_episode(result, out / "episodes" / f"{i:04d}", record=cfg.record)
             except Exception as exc:  # noqa: BLE001 - one broken episode must not end the run
                 logger.exception("episode with seed %d crashed", seed)
-                rec = failed_record(seed, exc)
+                rec = error_record(seed, f"{type(exc).__name__}: {exc}")
             rec["wall_s"] = time.perf_counter() - t0
             records.append(rec)
             if bar is not None:

@@ -77,7 +77,7 @@ def draw_overlay(
                         0.3 * scale, KEYPOINT_COLOR, 1, cv2.LINE_AA)
     for j, text in enumerate(lines):
         org = (6, 16 * scale // 2 + 6 + j * 12 * scale // 2 * 2)
-        cv2.putText(img, text, org, cv2.FONT_HERSHEY_SIMPLEX, 0.35 * scale, (0, 0, 0), 3, cv2.LINE_AA)
+        cv2.putText(img, text, org, cv2.FONT_HERSHEY_SIMPLEX, 0.35 * scale, (0, 0, 0), 2, cv2.LINE_AA)
         cv2.putText(img, text, org, cv2.FONT_HERSHEY_SIMPLEX, 0.35 * scale, TEXT_COLOR, 1, cv2.LINE_AA)
     return img
 

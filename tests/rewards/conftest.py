@@ -10,7 +10,7 @@ import pytest
 CORPUS = Path(__file__).parent / "corpus"
 EXPECT_RE = re.compile(r"^# expect: (\w+)\s*$", re.MULTILINE)
 K, T = 15, 16  # keypoints and horizon the corpus programs are written for
-GRAPH_NODES = 5000  # graph-size limit of the test pool (default 20000) keeps r10 quick
+GRAPH_NODES = 1000  # graph-size limit of the test pool (default 20000) keeps r10 quick
 
 
 def corpus_files(kind: str) -> list[Path]:

@@ -20,6 +20,7 @@ from rewards.graph import (
     resolve_op,
     trace_stage,
 )
+from rewards.probe import FORM_SCALE, particle_batch, per_particle_direct
 from rewards.static_check import check_source, compile_checked
 
 
@@ -35,42 +36,59 @@ def scene(B=6, dtype=torch.float64, seed=0):
     return keypoints, traj
 
 
-def described(fn):
+def form_of(path) -> str:
+    return "sum" if "sum_over_batch" in path.stem else "mean"
+
+
+def described(fn, form="mean"):
     keypoints, traj = scene(B=1, dtype=torch.float32, seed=99)
-    return trace_stage(fn, keypoints, traj)
+    one = particle_batch(traj[0]).contiguous()
+    return trace_stage(fn, keypoints, one, scale=FORM_SCALE[form])
 
 
 @pytest.mark.parametrize("path", corpus_files("valid"), ids=lambda p: p.stem)
 def test_replay_equals_direct_execution(path):
-    """Per-particle replay vs. the function run on each trajectory alone: values and
+    """Per-particle replay vs. the function run on each particle alone: values and
     gradients to 1e-6 in float64, on inputs the trace never saw."""
     checked = check_source(path.read_text())
     namespace = compile_checked(checked, torch)
+    form = form_of(path)
     for name in checked.stage_names:
         fn = namespace[name]
-        graph = ReplayGraph.from_dict(json.loads(json.dumps(described(fn))))
-        keypoints, traj = scene(seed=hash(name) % 1000)
+        graph = ReplayGraph.from_dict(json.loads(json.dumps(described(fn, form))))
+        keypoints, traj = scene(seed=len(name) + len(path.stem))
         x = traj.clone().requires_grad_(True)
         replay = graph.per_particle(keypoints, x)
         (g_replay,) = torch.autograd.grad(replay.sum(), x)
         y = traj.clone().requires_grad_(True)
-        direct = torch.stack([fn(keypoints, y[b:b + 1]) for b in range(y.shape[0])])
+        direct = per_particle_direct(fn, keypoints, y, form)
         (g_direct,) = torch.autograd.grad(direct.sum(), y)
         assert replay.shape == (traj.shape[0],) and replay.dtype == torch.float64
+        torch.testing.assert_close(graph.per_particle_vmap(keypoints, traj), replay.detach(),
+                                   rtol=0, atol=1e-12)
         torch.testing.assert_close(replay, direct, rtol=0, atol=1e-6)
         torch.testing.assert_close(g_replay, g_direct, rtol=0, atol=1e-6)
         # the program's own batch value is the mean (paper) or the sum of the per-particle values
-        combined = replay.sum() if "sum_over_batch" in path.stem else replay.mean()
+        combined = replay.sum() if form == "sum" else replay.mean()
         torch.testing.assert_close(fn(keypoints, traj), combined, rtol=0, atol=1e-6)
+        # and each particle's gradient is B times that of the batch mean (paper form)
+        if form == "mean":
+            z = traj.clone().requires_grad_(True)
+            (g_mean,) = torch.autograd.grad(fn(keypoints, z), z)
+            torch.testing.assert_close(g_replay, traj.shape[0] * g_mean, rtol=0, atol=1e-6)
 
 
-def test_float32_replay_and_batch_one():
+def test_float32_replay_as_traced():
     fn = load_stage(corpus_files("valid")[0])
     graph = ReplayGraph.from_dict(described(fn))
+    assert graph.particle_batch == 2 and graph.scale == 1.0
     keypoints, traj = scene(B=1, dtype=torch.float32, seed=3)
-    out = graph(keypoints, traj)
+    both = particle_batch(traj[0])
+    out = graph(keypoints, both)
     assert out.dim() == 0 and out.dtype == torch.float32
-    torch.testing.assert_close(out, fn(keypoints, traj), rtol=1e-6, atol=1e-6)
+    torch.testing.assert_close(out, fn(keypoints, both), rtol=1e-6, atol=1e-6)
+    with pytest.raises(ValueError, match="graph input traj"):
+        graph(keypoints, traj)
 
 
 def test_internal_mutations_become_functional():
@@ -149,3 +167,23 @@ def test_op_table_has_no_side_effect_ops():
     assert resolve_op("aten.mul.Tensor") is torch.ops.aten.mul.Tensor
     with pytest.raises(GraphError):
         resolve_op("aten._local_scalar_dense.default")
+
+
+def test_batched_graph_cache_matches_vmap_and_falls_back_inside_transforms():
+    fn = load_stage(corpus_files("valid")[2])
+    graph = ReplayGraph.from_dict(described(fn))
+    keypoints = torch.rand(K, 3)
+    for B in (3, 20, 3):
+        traj = torch.rand(B, T, 3, requires_grad=True)
+        fast = graph.per_particle(keypoints, traj)
+        (g_fast,) = torch.autograd.grad(fast.sum(), traj)
+        ref = graph.per_particle_vmap(keypoints, traj)
+        (g_ref,) = torch.autograd.grad(ref.sum(), traj)
+        torch.testing.assert_close(fast, ref, rtol=0, atol=1e-7)
+        torch.testing.assert_close(g_fast, g_ref, rtol=0, atol=1e-7)
+    assert sum(1 for v in graph._batched.values() if v) == 2  # one per batch size
+    traj = torch.rand(5, T, 3)
+    g_func = torch.func.grad(lambda t: graph.per_particle(keypoints, t).sum())(traj)
+    x = traj.clone().requires_grad_(True)
+    (g_auto,) = torch.autograd.grad(graph.per_particle(keypoints, x).sum(), x)
+    torch.testing.assert_close(g_func, g_auto, rtol=0, atol=1e-7)

@@ -57,6 +57,23 @@ def _suite_path(text: str) -> Path:
         raise FileNotFoundError(f"suite file {text} does not exist (nor as a bundled configs/{text})") from None
 
 
+def _preflight(suite) -> None:
+    """Fail before any worker starts when a cell's run config or checkpoint is unusable (every
+    episode of it would crash the same way)."""
+    from vls.evaluation import make_jobs
+    from vls.policies import load_policy
+    from vls.runner import job_config
+
+    seen: dict[tuple, str] = {}
+    for job in make_jobs(suite):
+        if job.cell in seen:
+            continue
+        cfg = job_config(job)  # raises ValueError on a bad name or override
+        seen[job.cell] = cfg.checkpoint
+    for checkpoint in sorted(set(seen.values())):
+        load_policy(checkpoint, "cpu")  # FileNotFoundError / CheckpointError (a ValueError)
+
+
 def run(args: argparse.Namespace) -> int:
     from vls.evaluation import load_suite, make_backend, run_suite
     from vls.evaluation.report import format_table
@@ -78,6 +95,7 @@ def run(args: argparse.Namespace) -> int:
     logger.info("suite %s: %d cells × %d episodes = %d episodes on %s (%s workers)",
                 args.suite, suite.num_cells, suite.episodes, suite.num_episodes, args.backend,
                 getattr(backend, "workers", "?"))
+    _preflight(suite)
     out = run_suite(suite, args.out, backend, retry_errors=args.retry_errors)
     print(format_table(out["rows"]))
     ran, wall = out["ran"], out["wall_s"]
