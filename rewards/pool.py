@@ -395,14 +395,20 @@ class WorkerPool:
 
 
 _DEFAULT: WorkerPool | None = None
+_DEFAULT_PID: int | None = None
 _DEFAULT_LOCK = threading.Lock()
 
 
 def default_pool() -> WorkerPool:
-    """The process-wide pool compile_program uses when none is given (closed at exit)."""
-    global _DEFAULT
+    """The process-wide pool compile_program uses when none is given (closed at exit).
+
+    A forked child never reuses its parent's pool (the worker pipes belong to the parent):
+    it starts its own.
+    """
+    global _DEFAULT, _DEFAULT_PID
     with _DEFAULT_LOCK:
-        if _DEFAULT is None or _DEFAULT._closed:
+        if _DEFAULT is None or _DEFAULT._closed or _DEFAULT_PID != os.getpid():
             _DEFAULT = WorkerPool()
+            _DEFAULT_PID = os.getpid()
             atexit.register(_DEFAULT.close)
         return _DEFAULT

@@ -83,8 +83,9 @@ def run(args: argparse.Namespace) -> int:
     summary = run_episodes(cfg, out)
     print(format_summary(summary))
     print(f"\noutputs: {out / 'summary.json'}, {out / 'config.yaml'}")
-    print(f"per episode: {out / 'episodes' / '0000'}/ (recording.h5, video.mp4, keypoints.png, "
-          "transcript.json, episode.json)")
+    first = out / "episodes" / "0000"
+    if first.exists():
+        print(f"per episode: {first}/ ({', '.join(sorted(p.name for p in first.iterdir()))})")
     print(f"replay one offline: vls replay {out / 'episodes' / '0000'}")
     errors = sum(1 for r in summary["episodes"] if r.get("error"))
     return 1 if errors == summary["n_episodes"] else 0

@@ -42,7 +42,9 @@ class ChunkPolicy(nn.Module):
         self.action_dim = cfg.action_dim
         self.n_action_steps = cfg.n_action_steps
         self.normalizer = Normalizer(cfg)
-        self.obs_encoder = ObsEncoder(cfg.proprio_dim, cfg.num_kinds, cfg.obs_hidden, cfg.cond_dim)
+        self.obs_encoder = ObsEncoder(
+            cfg.proprio_dim, cfg.num_kinds, cfg.obs_hidden, cfg.cond_dim, max_slots=cfg.max_objects,
+        )
         self.net = TemporalUNet(
             cfg.action_dim, cfg.cond_dim, tuple(cfg.down_dims), cfg.kernel_size, cfg.n_groups,
             cfg.time_embed_dim,

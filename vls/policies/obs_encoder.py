@@ -3,13 +3,18 @@
 The base policies see only the simulator state (``docs/INTERFACES.md``): ``qpos (7,)``,
 ``gripper (1,)``, ``ee_pos (3,)``, ``objects (S, 4)`` rows ``[x, y, z, kind]`` and
 ``object_mask (S,)``. Slots are encoded one by one (absolute position, position relative to the
-end effector, one-hot kind), mixed by one layer of masked self-attention so each slot knows its
-neighbours, and pooled three ways: attention with a query computed from the proprioception
-(so the slot the arm is heading for can pass its exact coordinates on), a masked max and a
-masked mean. Empty slots never influence the result and the output does not depend on slot
-order, so distractors can fill any free slot.
+end effector, one-hot kind, proprioception) and mixed by one layer of masked self-attention so
+each slot knows its neighbours. The set is then summarized two ways:
 
-Inputs here are already normalized (``vls.policies.normalizer``); no instruction is encoded.
+* masked max and mean pooling over the slot features, and
+* the filled slots in a canonical order (by kind, then y, then x), each as its exact coordinates
+  plus a few learned features, concatenated with zeros for empty slots. Sorting makes the result
+  independent of the slot order while keeping every object's coordinates disentangled, which a
+  multimodal policy needs to commit to *one* object.
+
+Empty slots never influence the result and the output does not depend on slot order, so
+distractors can fill any free slot. Inputs are already normalized (``vls.policies.normalizer``);
+no instruction is encoded.
 """
 
 from __future__ import annotations
@@ -25,11 +30,12 @@ class ObsEncoder(nn.Module):
     proprio_dim: P (11 = qpos 7 + gripper 1 + ee_pos 3).
     num_kinds: object categories (0 cube, 1 plate, 2 other).
     hidden: width of the slot and proprio MLPs and of the attention layer.
+    max_slots: S; slot_features: learned features per slot in the ordered summary.
     """
 
     def __init__(
         self, proprio_dim: int = 11, num_kinds: int = 3, hidden: int = 128, out_dim: int = 128,
-        num_heads: int = 4,
+        num_heads: int = 4, max_slots: int = 6, slot_features: int = 16,
     ) -> None:
         super().__init__()
         if hidden % num_heads:
@@ -44,14 +50,19 @@ class ObsEncoder(nn.Module):
         self.attn = nn.MultiheadAttention(hidden, num_heads, batch_first=True)
         self.attn_norm = nn.LayerNorm(hidden)
         self.slot_mlp = nn.Sequential(nn.Linear(hidden, hidden), nn.Mish(), nn.Linear(hidden, hidden))
-        self.pool_query = nn.Linear(hidden, hidden)
-        self.pool_attn = nn.MultiheadAttention(hidden, num_heads, batch_first=True)
-        self.out = nn.Sequential(nn.Linear(4 * hidden, out_dim), nn.Mish(), nn.Linear(out_dim, out_dim))
+        self.slot_out = nn.Linear(hidden, slot_features)
+        self.max_slots = max_slots
+        ordered = max_slots * (6 + slot_features)
+        self.out = nn.Sequential(
+            nn.Linear(3 * hidden + ordered, out_dim), nn.Mish(), nn.Linear(out_dim, out_dim),
+        )
 
     def forward(
         self, proprio: Tensor, slots_xyz: Tensor, slots_rel: Tensor, kinds: Tensor, mask: Tensor,
     ) -> Tensor:
         B, S, _ = slots_xyz.shape
+        if S != self.max_slots:
+            raise ValueError(f"expected {self.max_slots} object slots, got {S}")
         valid = mask > 0.5  # (B, S)
         p = self.proprio(proprio)  # (B, H)
         onehot = nn.functional.one_hot(kinds.long().clamp(0, self.num_kinds - 1), self.num_kinds)
@@ -72,7 +83,9 @@ class ObsEncoder(nn.Module):
         hmax = torch.where(valid[..., None], h, torch.full_like(h, neg)).amax(dim=1)
         hmax = torch.where(any_valid, hmax, torch.zeros_like(hmax))
         hmean = (h * m).sum(dim=1) / m.sum(dim=1).clamp_min(1.0)
-        hq, _ = self.pool_attn(self.pool_query(p)[:, None, :], h, h, key_padding_mask=key_mask,
-                               need_weights=False)
-        hq = torch.where(any_valid, hq[:, 0], torch.zeros_like(hmean))
-        return self.out(torch.cat([p, hq, hmax, hmean], dim=-1))
+        # canonical order: filled slots first, by kind, then y, then x (ties are measure zero)
+        key = (~valid).to(h.dtype) * 1e6 + kinds.to(h.dtype) * 1e3 + slots_xyz[..., 1] + 1e-3 * slots_xyz[..., 0]
+        order = key.argsort(dim=1, stable=True)  # (B, S)
+        per_slot = torch.cat([slots_xyz, slots_rel, self.slot_out(h)], dim=-1) * m
+        ordered = per_slot.gather(1, order[..., None].expand_as(per_slot)).flatten(1)
+        return self.out(torch.cat([p, hmax, hmean, ordered], dim=-1))
