@@ -9,7 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-ScoreOn = Literal["noisy", "x0"]
+ScoreOn = Literal["noisy", "x0", "x0_direct"]
 Kernel = Literal["paper", "median"]
 Resampler = Literal["multinomial", "systematic"]
 Trigger = Literal["ess", "interval"]
@@ -28,7 +28,9 @@ class SteeringConfig:
     score_on: where the reward is scored for its gradient and for the FK potentials:
         "noisy" = on the current noisy chunk (the paper), "x0" = on the clean-action estimate
         x̂0 / x̂1 of that step (LangSteer, FK steering), with the gradient taken through the
-        network (one backward pass through the policy per step).
+        network (one backward pass through the policy per step); "x0_direct" = scored on x̂0 as
+        well, with the network output held constant in the gradient (x̂0's formula alone maps it
+        back to the noisy chunk: no backward pass through the policy, the cost of "noisy").
     guidance_clip: bound on the guidance correction, as its root-mean-square per action element
         in model-output units (ε or v); ``None`` = unbounded. The correction keeps its direction.
     rbf: repulsion between particles (Eq. 6) during the first ``rbf_early_fraction`` of steps.

@@ -9,7 +9,10 @@ Guidance is a wrapper around the model output: ``guided = base_out + correction`
 ``g = ∇_x R`` is taken with autograd through ``policy.unnormalize``, the action-to-trajectory
 adapter and the reward function, with respect to the *normalized* chunk ``x (B, T, D)`` the
 sampler moves. With ``score_on="x0"`` the reward is scored on the clean-action estimate of the
-step and the gradient also runs through the network.
+step and the gradient also runs through the network. ``score_on="x0_direct"`` scores the same
+clean estimate but treats the network output as a constant, so the gradient reaches ``x`` only
+through the estimate's formula (``∂x̂0/∂x_k = I / sqrt(ᾱ_k)`` for diffusion, ``∂x̂1/∂x_t = I`` for
+flow): the geometry of x̂0 at the cost of ``"noisy"`` (no backward pass through the network).
 
 A reward function is VLM-written code: when it raises, returns the wrong shape, or gives a
 non-finite reward or gradient for any particle, ``score_particles`` reports an ``error`` instead
@@ -75,7 +78,8 @@ def score_particles(
     """Base prediction at ``x (B, T, D)`` plus, when asked, the reward and its gradient.
 
     ``score_on="noisy"`` scores ``x`` itself; ``"x0"`` scores the clean estimate (through the
-    network when a gradient is needed). Failures of the reward come back in ``error``.
+    network when a gradient is needed); ``"x0_direct"`` scores the clean estimate with the
+    network output held constant. Failures of the reward come back in ``error``.
     """
     if reward is None or not (need_reward or need_grad):
         return Scored(base_prediction(policy, x, time, cond))
@@ -95,6 +99,9 @@ def score_particles(
         if score_on == "noisy":
             out = base_prediction(policy, x, time, cond)
             target = xg
+        elif score_on == "x0_direct":
+            out = base_prediction(policy, x, time, cond)
+            target = clean_estimate(policy, xg, out, time)
         else:
             with record_function("steer/base_prediction"):
                 out = policy.model_output(xg, time, cond)
