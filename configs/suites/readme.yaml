@@ -8,6 +8,9 @@
 # the sampler cost; everything else is the project default (B = 20, M = 4 MCMC updates for
 # diffusion, lambda_max = 100, RBF for the first 30% of steps, ESS-triggered FK resampling).
 # Drop the override (or add --set preset=calvin for the paper's 100 steps) on a bigger machine.
+# Cost measured here with --workers 2 on the shared 2-core machine: ~20 touch_cube episodes per
+# minute over the ten methods (10 min for the touch half); place_cube episodes run up to 200
+# steps instead of 80, so expect roughly 40-60 minutes for the whole suite.
 # The sweep resumes where it stopped when the same command is run again.
 name: readme
 tasks:
