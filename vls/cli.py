@@ -1,7 +1,7 @@
 """The ``vls`` command line: one program, one module per subcommand under ``vls/commands``.
 
 Each command module defines ``HELP`` (one line), ``DESCRIPTION`` (a paragraph with an example),
-``add_arguments(parser)`` and ``run(args) -> int``. Modules import lazily so ``vls --help`` is fast.
+``add_arguments(parser)`` and ``run(args) -> int``. Heavy dependencies (torch, mujoco, open3d) are imported inside ``run``.
 """
 
 from __future__ import annotations
@@ -53,7 +53,7 @@ def _load(module: str):
     return importlib.import_module(f"vls.commands.{module}")
 
 
-def build_parser(available: dict[str, str]) -> argparse.ArgumentParser:
+def build_parser(commands: dict[str, str]) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="vls",
         description="Steer a frozen diffusion or flow-matching robot policy at test time with "
@@ -62,7 +62,7 @@ def build_parser(available: dict[str, str]) -> argparse.ArgumentParser:
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, module in available.items():
+    for name, module in commands.items():
         mod = _load(module)
         p = sub.add_parser(
             name, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP),
@@ -75,11 +75,7 @@ def build_parser(available: dict[str, str]) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
-    available = {
-        name: module for name, module in COMMANDS.items()
-        if importlib.util.find_spec(f"vls.commands.{module}") is not None
-    }
-    parser = build_parser(available)
+    parser = build_parser(COMMANDS)
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()

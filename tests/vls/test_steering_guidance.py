@@ -71,6 +71,26 @@ def test_x0_scoring_differentiates_through_the_network():
     torch.testing.assert_close(s.grad[..., 0, 0], (fd[0] - fd[1]) / (2 * h), rtol=1e-5, atol=1e-7)
 
 
+@pytest.mark.parametrize("kind, time", [("diffusion", 30), ("flow", 0.4)])
+def test_x0_direct_scores_the_clean_estimate_with_the_network_held_constant(kind, time):
+    # R = sum of x̂0[..., 0]; with ε (or v) constant, dx̂0/dx_k = 1/sqrt(ᾱ_k) (dx̂1/dx_t = 1)
+    pol = _policy(kind)
+    reward = normalized_reward(pol, PlanarTrajectory(), lambda tr: tr[..., 0].sum(-1))
+    x = torch.randn(5, 1, 2, generator=torch.Generator().manual_seed(2), dtype=torch.float64)
+    s = score_particles(pol, x, time, pol.encode(), reward, score_on="x0_direct",
+                        need_reward=True, need_grad=True)
+    out = pol.model_output(x, time, None)
+    x0 = (pol.schedule.predict_x0(x, out, time) if kind == "diffusion"
+          else pol.schedule.predict_x1(x, out, time))
+    torch.testing.assert_close(s.reward, x0[:, 0, 0])
+    slope = 1 / math.sqrt(pol.schedule.alpha_bar(time)) if kind == "diffusion" else 1.0
+    torch.testing.assert_close(s.grad[..., 0], torch.full_like(s.grad[..., 0], slope))
+    torch.testing.assert_close(s.grad[..., 1], torch.zeros_like(s.grad[..., 1]))
+    scored = score_particles(pol, x, time, pol.encode(), reward, score_on="x0", need_reward=True,
+                             need_grad=True)
+    assert not torch.allclose(scored.grad, s.grad)  # the full x0 gradient includes the network
+
+
 @pytest.mark.parametrize("bad", ["nan", "inf", "raise", "shape", "nan_grad"])
 def test_bad_rewards_are_reported_not_raised(bad):
     pol = _policy("diffusion")

@@ -62,6 +62,17 @@ def test_presets_hold_table2():
         load_preset("droid")
 
 
+def test_tabletop_preset_is_loadable_and_baselines_keep_the_plain_clip():
+    s, c = load_preset("tabletop")
+    assert s.lambda_max > 100 and s.score_on == "x0_direct" and s.clip_x0 > 1.0
+    assert c.r_low < c.r_high
+    for name in ("base", "best-of-n"):  # the frozen policy's own sampler, whatever the preset
+        b, _ = resolve_method(name, s, c)
+        assert (b.clip_x0, b.clip_output) == (1.0, 1.0), name
+    for name in ("vls", "itps", "vls-no-grad"):
+        assert resolve_method(name, s, c)[0].clip_x0 == s.clip_x0, name
+
+
 def test_config_round_trip_and_validation():
     s = SteeringConfig(rbf_kernel="median", resample="systematic", guidance_clip=0.5)
     assert from_dict(SteeringConfig, to_dict(s)) == s

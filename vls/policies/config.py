@@ -23,7 +23,8 @@ class PolicyConfig:
     action_dim: D (7 joint-position targets + 1 gripper command).
     qpos_dim, gripper_dim, ee_dim: proprioception sizes; max_objects, object_dim: object slots.
     num_kinds: object categories in the slot's last column (0 cube, 1 plate, 2 other).
-    down_dims, kernel_size, n_groups, time_embed_dim: temporal U-Net (``vls.policies.unet``).
+    down_dims, kernel_size, n_groups, time_embed_dim: temporal U-Net (``vls.policies.unet``);
+    position_channels: extra input channels telling the U-Net each step's place in the chunk.
     obs_hidden, cond_dim: observation encoder width and output size.
     num_train_steps: K of the DDPM schedule (diffusion only).
     num_inference_steps: default denoising steps for ``sample``.
@@ -47,6 +48,7 @@ class PolicyConfig:
     kernel_size: int = 5
     n_groups: int = 8
     time_embed_dim: int = 64
+    position_channels: int = 0
     obs_hidden: int = 128
     cond_dim: int = 128
     num_train_steps: int = 100
@@ -83,6 +85,8 @@ class PolicyConfig:
             raise ValueError(f"down_dims {bad} are not divisible by n_groups={self.n_groups}")
         if self.kernel_size % 2 == 0:
             raise ValueError(f"kernel_size must be odd, got {self.kernel_size}")
+        if self.position_channels < 0:
+            raise ValueError(f"position_channels must be >= 0, got {self.position_channels}")
         if self.time_embed_dim % 2:
             raise ValueError(f"time_embed_dim must be even, got {self.time_embed_dim}")
         if self.kind == "diffusion" and self.num_inference_steps > self.num_train_steps:

@@ -47,7 +47,7 @@ class ChunkPolicy(nn.Module):
         )
         self.net = TemporalUNet(
             cfg.action_dim, cfg.cond_dim, tuple(cfg.down_dims), cfg.kernel_size, cfg.n_groups,
-            cfg.time_embed_dim,
+            cfg.time_embed_dim, cfg.position_channels,
         )
 
     @property

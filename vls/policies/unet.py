@@ -6,6 +6,11 @@ Every residual block is two ``Conv1d -> GroupNorm -> Mish`` layers along the tim
 FiLM modulation (per-channel scale and shift) computed from the conditioning vector
 concatenated with a sinusoidal embedding of the denoising time.
 
+Optional ``position_channels`` append fixed features of each step's index in the chunk (a ramp,
+then cosines) to the input. Convolutions alone only learn where a step sits from the zero
+padding at the chunk's ends; with the index given, a time profile that depends only on the
+observation (where the arm should be at step 5 versus step 15) is much quicker to learn.
+
 The temporal length is halved after every level but the last, so ``T`` must be divisible by
 ``2 ** (len(down_dims) - 1)`` (T = 16 with three levels: 16 -> 8 -> 4).
 """
@@ -69,11 +74,12 @@ class TemporalUNet(nn.Module):
     cond_dim: C, size of the observation embedding.
     down_dims: channels per level; the last level is the bottleneck.
     time_embed_dim: size of the sinusoidal time features (then an MLP of 4x that width).
+    position_channels: fixed step-index features appended to the input (0 = none).
     """
 
     def __init__(
         self, action_dim: int, cond_dim: int, down_dims: tuple[int, ...] = (64, 128, 256),
-        kernel_size: int = 5, n_groups: int = 8, time_embed_dim: int = 64,
+        kernel_size: int = 5, n_groups: int = 8, time_embed_dim: int = 64, position_channels: int = 0,
     ) -> None:
         super().__init__()
         if not down_dims:
@@ -82,6 +88,7 @@ class TemporalUNet(nn.Module):
             if c % n_groups:
                 raise ValueError(f"every entry of down_dims must be divisible by n_groups={n_groups}, got {c}")
         self.down_levels = len(down_dims)
+        self.position_channels = position_channels
         self.time_embed = nn.Sequential(
             SinusoidalEmbedding(time_embed_dim),
             nn.Linear(time_embed_dim, 4 * time_embed_dim),
@@ -91,7 +98,7 @@ class TemporalUNet(nn.Module):
         film_dim = time_embed_dim + cond_dim
         block = lambda a, b: FiLMResidualBlock(a, b, film_dim, kernel_size, n_groups)  # noqa: E731
 
-        dims = [action_dim, *down_dims]
+        dims = [action_dim + position_channels, *down_dims]
         self.down = nn.ModuleList()
         for i, (c_in, c_out) in enumerate(zip(dims[:-1], dims[1:], strict=True)):
             last = i == len(down_dims) - 1
@@ -112,6 +119,12 @@ class TemporalUNet(nn.Module):
             nn.Conv1d(down_dims[0], action_dim, 1),
         )
 
+    def _positions(self, T: int, like: Tensor) -> Tensor:
+        """``(1, position_channels, T)``: where each chunk step sits (a ramp, then cosines)."""
+        idx = torch.linspace(0.0, 1.0, T, device=like.device, dtype=like.dtype)
+        feats = [2 * idx - 1] + [torch.cos(torch.pi * j * idx) for j in range(1, self.position_channels)]
+        return torch.stack(feats)[None]
+
     def forward(self, x: Tensor, time: Tensor, cond: Tensor) -> Tensor:
         B, T, _ = x.shape
         factor = 2 ** (self.down_levels - 1)
@@ -124,6 +137,8 @@ class TemporalUNet(nn.Module):
         film = torch.cat([self.time_embed(time.to(x.dtype)), cond], dim=-1)
 
         h = x.transpose(1, 2)  # (B, D, T)
+        if self.position_channels:
+            h = torch.cat([h, self._positions(T, h).expand(B, -1, -1)], dim=1)
         skips = []
         for block1, block2, downsample in self.down:
             h = block2(block1(h, film), film)

@@ -1,7 +1,11 @@
 """``SteeringConfig``: every switch of the steering sampler (VLS paper, Sec. 4.2 and Table 2).
 
-Defaults are the project's; ``configs/steering/*.yaml`` hold the paper's Table 2 rows and
-``vls.steering.methods`` turns the ablations and baselines into configs.
+The dataclass defaults are generic (the paper's scales, for rewards of order 1); for the
+project's own task world use the ``tabletop`` preset (``configs/steering/tabletop.yaml``,
+``load_preset("tabletop")``), which is the default of ``vls run`` / ``vls eval`` and is tuned
+for rewards in m² over normalized joint targets. ``configs/steering/{calvin,libero_pro,
+real_world}.yaml`` hold the paper's Table 2 rows; ``vls.steering.methods`` turns the ablations
+and baselines into configs.
 """
 
 from __future__ import annotations
@@ -19,7 +23,9 @@ Select = Literal["best", "sample"]
 
 @dataclass
 class SteeringConfig:
-    """Options of ``vls.steering.steer``.
+    """Options of ``vls.steering.steer``. The defaults are generic; the project's world runs the
+    ``tabletop`` preset (``configs/steering/tabletop.yaml``: λ_max 1e4 with guidance_clip 1,
+    score_on x0_direct, fk_tau 0.003, clip_x0 / clip_output 1.5, Schmitt 0.95 / 0.85).
 
     batch_size: B particles denoised together (Table 2: 20, real world 10).
     num_steps: denoising steps per chunk (DDIM steps for diffusion, Euler steps for flow).

@@ -4,13 +4,15 @@
 (preset + ``--set``) and switches off what the method removes; everything else is kept, so an
 ablation differs from ``vls`` in exactly one component. ``base`` and ``best-of-n`` run the
 policies' plain deterministic samplers (the defaults of ``vls.policies.sampling``: DDIM η = 0,
-Euler), so ``base`` reproduces ``policy.sample`` exactly; the steered methods keep the config's
-stochastic sampler (η, flow_noise), which FK resampling needs. Plug-ins add names with
+Euler, clean estimates and output clipped to the data range, ±1 normalized), so ``base``
+reproduces ``policy.sample`` exactly whatever a preset widens for steering; the steered methods
+keep the config's stochastic sampler (η, flow_noise) and clips, which FK resampling and targets
+outside the training region need. Plug-ins add names with
 ``@register_method("name")``.
 
 | name | what changes |
 |---|---|
-| ``base`` | frozen policy alone with its plain sampler (DDIM η = 0 / Euler): B = 1, no guidance, FK, RBF or MCMC, no stage queries |
+| ``base`` | frozen policy alone with its plain sampler (DDIM η = 0 / Euler, clip ±1): B = 1, no guidance, FK, RBF or MCMC, no stage queries |
 | ``vls`` | nothing: the full method |
 | ``vls-no-grad`` | no gradient guidance (FK, RBF, MCMC kept) |
 | ``vls-no-fk`` | no Feynman–Kac resampling |
@@ -18,7 +20,7 @@ stochastic sampler (η, flow_noise), which FK resampling needs. Plug-ins add nam
 | ``vls-no-mcmc`` | one update per denoising step (M = 1) |
 | ``vls-fixed-lambda`` | λ = λ_max on every chunk (no Eq. 8) |
 | ``vls-single-threshold`` | one switching threshold instead of the Schmitt trigger |
-| ``best-of-n`` | B samples of the frozen policy's plain sampler, the best by the same reward: no guidance, FK, RBF, MCMC |
+| ``best-of-n`` | B samples of the frozen policy's plain sampler (clip ±1), the best by the same reward: no guidance, FK, RBF, MCMC |
 | ``itps`` | gradient guidance (with MCMC, ITPS's stochastic sampling) at a fixed λ, no FK, no RBF |
 """
 
@@ -29,6 +31,8 @@ from dataclasses import replace
 
 from vls.controller import ControllerConfig
 from vls.steering.config import SteeringConfig
+
+PLAIN_CLIP = 1.0  # the plain samplers' bound on x̂0 and on the output: the data range
 
 MethodFn = Callable[[SteeringConfig, ControllerConfig], tuple[SteeringConfig, ControllerConfig]]
 METHODS: dict[str, MethodFn] = {}
@@ -61,7 +65,7 @@ def resolve_method(
 @register_method("base")
 def _base(s, c):
     return (replace(s, batch_size=1, guidance=False, fk=False, rbf=False, mcmc_steps=1, eta=0.0,
-                    flow_noise=0.0),
+                    flow_noise=0.0, clip_x0=PLAIN_CLIP, clip_output=PLAIN_CLIP),
             replace(c, max_vlm_queries=0))
 
 
@@ -103,7 +107,7 @@ def _single_threshold(s, c):
 @register_method("best-of-n")
 def _best_of_n(s, c):
     return (replace(s, guidance=False, fk=False, rbf=False, mcmc_steps=1, select="best", eta=0.0,
-                    flow_noise=0.0), c)
+                    flow_noise=0.0, clip_x0=PLAIN_CLIP, clip_output=PLAIN_CLIP), c)
 
 
 @register_method("itps")

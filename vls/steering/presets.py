@@ -1,4 +1,5 @@
-"""Named presets (``configs/steering/<name>.yaml``): the VLS paper's Table 2 columns.
+"""Named presets (``configs/steering/<name>.yaml``): the VLS paper's Table 2 columns, and
+``tabletop``, the project's default for its own task world (tuned there; see the file).
 
 Each file has a ``steering`` and a ``controller`` section; ``load_preset`` turns them into
 configs, with ``--set``-style overrides (``"steering.batch_size=10"``) applied on top.
@@ -11,13 +12,14 @@ from vls.controller import ControllerConfig
 from vls.resources import config_path
 from vls.steering.config import SteeringConfig
 
-PRESETS = ("calvin", "libero_pro", "real_world")
+PRESETS = ("tabletop", "calvin", "libero_pro", "real_world")
 
 
 def load_preset(
     name: str, overrides: list[str] | None = None,
 ) -> tuple[SteeringConfig, ControllerConfig]:
-    """``load_preset("calvin")`` -> (SteeringConfig, ControllerConfig) of that Table 2 column."""
+    """``load_preset("calvin")`` -> (SteeringConfig, ControllerConfig) of that Table 2 column
+    (``"tabletop"``: the project's tuned default for sim/)."""
     if name not in PRESETS:
         raise ValueError(f"unknown steering preset {name!r}; choose from {list(PRESETS)}")
     data = load_yaml(config_path(f"steering/{name}.yaml"))

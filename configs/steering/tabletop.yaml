@@ -1,0 +1,34 @@
+# The project's default for its own task world (sim/: the 7-DoF arm on the tabletop, touch_cube
+# and place_cube, diffusion policies trained on the scripted play data): `vls run` / `vls eval`
+# use it unless told otherwise (--set preset=calvin for the paper's Table 2 CALVIN column).
+# Tuned on touch_cube with the mock VLM (none / position / distractor / swap, seeds 0-37; see
+# the note of issue 6). Why each value differs from Table 2:
+# - Rewards here are negative squared distances in m^2 (about -0.1 .. -0.001) over FK positions
+#   of normalized joint targets, so the gradient per action element is ~1e-2: lambda_max = 100
+#   barely tilts the policy (it stalls at ~8 cm from an out-of-distribution target), 1e4 does.
+#   The guidance clip bounds the early, high-noise steps (RMS 1 per element in epsilon units);
+#   lambda_max then sets the strength of the late, low-noise steps, where the prior pulls back.
+# - score_on x0_direct: the reward of a noisy chunk of joint angles says little about where the
+#   arm will go; scoring the clean estimate does (without a backward pass through the network).
+# - clip_x0 / clip_output 1.5: normalized actions span the demonstrations' range [-1, 1]; targets
+#   outside the training region need joint angles up to ~1.4 (base and best-of-n keep 1.0).
+# - fk_tau 0.003 m^2: with tau = 1 the potentials exp(R / tau) are flat (ESS ~ B, FK never acts).
+# - Schmitt thresholds 0.95 / 0.85 and Eq. 8 offset 0.9: the normalized progress of a touch is
+#   relative to the first chunk's reward, and at 0.8 the hand is still 5-10 cm away; the mock
+#   VLM turns guidance off on "reward high", so the trigger must wait until contact is near.
+steering:
+  batch_size: 20          # sample batch size B (Table 2)
+  num_steps: 10           # DDIM steps (Table 2: 100; 10 keeps a chunk ~0.5 s on one CPU core)
+  mcmc_steps: 4           # MCMC refinement steps for diffusion (Table 2)
+  lambda_max: 10000.0     # max guidance scale, for rewards in m^2 (Table 2: 100)
+  guidance_clip: 1.0      # RMS bound of the guidance correction per element (epsilon units)
+  score_on: x0_direct     # reward on the clean estimate, network output held constant
+  rbf_coef: 20.0          # RBF repulsion coefficient (Table 2)
+  fk_tau: 0.003           # FK temperature, m^2 (the paper: 1)
+  clip_x0: 1.5            # bound on x0 estimates, normalized units (data range = 1)
+  clip_output: 1.5        # bound on the returned chunk, normalized units
+controller:
+  slope: 25.0             # sigmoid adaptive slope   (Eq. 8, see vls/controller.py; Table 2)
+  offset: 0.9             # sigmoid adaptive offset  (Table 2: 0.8)
+  r_high: 0.95            # upper switching threshold (Eq. 9; Table 2: 0.8)
+  r_low: 0.85             # lower switching threshold (Table 2: 0.6)
