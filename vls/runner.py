@@ -71,8 +71,10 @@ class RunConfig:
     method: ``base``, ``vls``, an ablation or a baseline (``vls.steering.methods.METHODS``).
     policy: ``diffusion`` / ``flow`` (the bundled checkpoint ``<kind>_<task>``), a bundled name
         (``diffusion_touch_cube``) or a checkpoint folder.
-    preset: a steering preset (``configs/steering/<name>.yaml``, the paper's Table 2 columns)
-        applied under ``steering`` and ``controller``; "" = the project defaults.
+    preset: a steering preset (``configs/steering/<name>.yaml``: ``tabletop``, tuned for this
+        task world and the default, or the paper's Table 2 columns ``calvin``, ``libero_pro``,
+        ``real_world``) applied under ``steering`` and ``controller``; "" = the dataclass
+        defaults.
     episodes, seed: episode i uses seed ``seed + i`` for its scene and its sampler seeds.
     max_steps: control steps per episode (0 = the task's horizon).
     action_steps: actions executed per chunk (0 = the policy's ``n_action_steps``).
@@ -87,7 +89,7 @@ class RunConfig:
     policy: str = "diffusion"
     perturbation: str = "none"
     targets: dict[str, str] = field(default_factory=dict)
-    preset: str = ""
+    preset: str = "tabletop"
     episodes: int = 1
     seed: int = 0
     device: str = "cpu"
@@ -141,7 +143,7 @@ def build_run_config(file: str | Path | None = None, overrides: list[str] | None
     from vls.steering.presets import load_preset
 
     data = to_dict(RunConfig()) if base is None else json.loads(json.dumps(base))
-    named = None
+    named = data["preset"] if base is None else None  # the default preset, unless recorded
     if file is not None:
         named = load_yaml(file).get("preset", named)
     for text in overrides or []:

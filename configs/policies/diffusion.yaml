@@ -8,6 +8,7 @@ policy:
   kernel_size: 5
   obs_hidden: 128
   cond_dim: 128
+  token_dim: 64
   num_train_steps: 100
   num_inference_steps: 10
   eta: 0.0
@@ -15,7 +16,7 @@ policy:
 train:
   steps: 6000
   batch_size: 128
-  lr: 1.0e-3
+  lr: 3.0e-3
   warmup_steps: 200
   ema: true
   ema_decay: 0.995

@@ -8,13 +8,14 @@ policy:
   kernel_size: 5
   obs_hidden: 128
   cond_dim: 128
+  token_dim: 64
   num_inference_steps: 10
   flow_noise: 0.0
   flow_time_scale: 100.0
 train:
   steps: 6000
   batch_size: 128
-  lr: 1.0e-3
+  lr: 3.0e-3
   warmup_steps: 200
   ema: true
   ema_decay: 0.995

@@ -19,7 +19,7 @@
 steering:
   batch_size: 20          # sample batch size B (Table 2)
   num_steps: 10           # DDIM steps (Table 2: 100; 10 keeps a chunk ~0.5 s on one CPU core)
-  mcmc_steps: 4           # MCMC refinement steps for diffusion (Table 2)
+  mcmc_steps: null        # MCMC refinement: null = the paper's 4 (diffusion) / 1 (flow)
   lambda_max: 10000.0     # max guidance scale, for rewards in m^2 (Table 2: 100)
   guidance_clip: 1.0      # RMS bound of the guidance correction per element (epsilon units)
   score_on: x0_direct     # reward on the clean estimate, network output held constant

@@ -9,7 +9,7 @@ import torch
 from vls.policies import CheckpointError, PolicyConfig, load_policy, make_policy, save_checkpoint
 from vls.policies.checkpoint import check_compatible
 
-TINY = dict(down_dims=[16, 32], obs_hidden=32, cond_dim=32, time_embed_dim=16, num_train_steps=20,
+TINY = dict(down_dims=[16, 32], obs_hidden=32, cond_dim=32, token_dim=16, time_embed_dim=16, num_train_steps=20,
             num_inference_steps=4)
 
 
@@ -84,6 +84,19 @@ def test_config_that_does_not_fit_the_weights_is_reported(saved):
     (folder / "config.json").write_text(json.dumps(cfg))
     with pytest.raises(CheckpointError, match="do not match its config.json: .*shape mismatches"):
         load_policy(folder)
+
+
+def test_configs_from_before_object_tokens_load_without_them(tmp_path):
+    torch.manual_seed(0)
+    p = make_policy(PolicyConfig(**{**TINY, "token_dim": 0}))
+    folder = save_checkpoint(p, tmp_path / "old")
+    cfg = json.loads((folder / "config.json").read_text())
+    del cfg["policy"]["token_dim"]
+    (folder / "config.json").write_text(json.dumps(cfg))
+    q = load_policy(folder)
+    assert q.cfg.token_dim == 0
+    assert torch.equal(q.sample(obs(), 2, generator=torch.Generator().manual_seed(0)),
+                       p.eval().sample(obs(), 2, generator=torch.Generator().manual_seed(0)))
 
 
 def test_unknown_config_option_is_reported(saved):

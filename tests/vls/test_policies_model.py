@@ -7,7 +7,7 @@ import torch
 from vls.policies import DenoisingPolicy, PolicyConfig, make_policy
 from vls.policies.sampling import sample_chunk
 
-TINY = dict(down_dims=[16, 32], obs_hidden=32, cond_dim=32, time_embed_dim=16, num_train_steps=20,
+TINY = dict(down_dims=[16, 32], obs_hidden=32, cond_dim=32, token_dim=16, time_embed_dim=16, num_train_steps=20,
             num_inference_steps=5)
 
 
@@ -35,7 +35,7 @@ def test_policy_satisfies_the_denoising_protocol(kind):
     assert isinstance(p, DenoisingPolicy)
     assert p.kind == kind and p.horizon == 16 and p.action_dim == 8
     cond = p.encode(make_obs())
-    assert cond.shape == (1, 32)
+    assert cond.shape == (1, p.cfg.encoding_dim)
     x = torch.randn(4, 16, 8)
     out = p.model_output(x, 3 if kind == "diffusion" else 0.4, cond)
     assert out.shape == (4, 16, 8)
@@ -79,29 +79,50 @@ def test_sample_trace_holds_one_clean_estimate_per_step():
     assert len(trace) == 4 and all(t.shape == (2, 16, 8) for t in trace)
 
 
-def test_encoder_ignores_slot_order_and_empty_slots():
+def test_network_ignores_slot_order_and_empty_slots():
     p = tiny()
     obs = make_obs(n_objects=4)
-    base = p.encode(obs)
+    x = torch.randn(3, 16, 8, generator=torch.Generator().manual_seed(0))
+
+    def out(o):
+        return p.model_output(x, 7, p.encode(o))
+
+    base = out(obs)
     perm = np.array([3, 5, 0, 2, 1, 4])
     shuffled = dict(obs, objects=obs["objects"][perm], object_mask=obs["object_mask"][perm])
-    assert torch.allclose(p.encode(shuffled), base, atol=1e-5)
+    assert torch.allclose(out(shuffled), base, atol=1e-5)
     junk = dict(obs, objects=obs["objects"].copy())
     junk["objects"][4:] = 123.0  # empty slots (mask 0) hold garbage
-    assert torch.allclose(p.encode(junk), base, atol=1e-6)
+    assert torch.allclose(out(junk), base, atol=1e-5)
     moved = dict(obs, objects=obs["objects"].copy())
     moved["objects"][0, :3] += 0.2
-    assert not torch.allclose(p.encode(moved), base, atol=1e-4)
+    assert not torch.allclose(out(moved), base, atol=1e-4)
+
+
+def test_global_encoding_alone_is_also_order_invariant():
+    p = tiny(token_dim=0)
+    obs = make_obs(n_objects=4)
+    perm = np.array([2, 0, 1, 3, 4, 5])
+    shuffled = dict(obs, objects=obs["objects"][perm], object_mask=obs["object_mask"][perm])
+    assert p.encode(obs).shape == (1, 32)
+    assert torch.allclose(p.encode(shuffled), p.encode(obs), atol=1e-5)
+
+
+def test_cond_of_another_size_is_rejected():
+    p = tiny()
+    with pytest.raises(ValueError, match="cond has 5 features"):
+        p.model_output(torch.zeros(1, 16, 8), 3, torch.zeros(1, 5))
 
 
 def test_encoder_accepts_scenes_without_objects_and_batches():
     p = tiny()
     empty = make_obs(n_objects=0)
     assert torch.isfinite(p.encode(empty)).all()
+    assert torch.isfinite(p.model_output(torch.randn(2, 16, 8), 3, p.encode(empty))).all()
     obs = [make_obs(i) for i in range(3)]
     batched = {k: np.stack([o[k] for o in obs]) for k in obs[0]}
     cond = p.encode(batched)
-    assert cond.shape == (3, 32)
+    assert cond.shape == (3, p.cfg.encoding_dim)
     assert torch.allclose(cond[1], p.encode(obs[1])[0], atol=1e-5)
 
 

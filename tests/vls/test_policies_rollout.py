@@ -8,7 +8,7 @@ from sim import make_env
 from vls.policies import PolicyConfig, make_policy
 from vls.policies.rollout import chosen_target, run_base_episode, valid_behavior
 
-TINY = dict(down_dims=[16, 32], obs_hidden=32, cond_dim=32, time_embed_dim=16, num_train_steps=20,
+TINY = dict(down_dims=[16, 32], obs_hidden=32, cond_dim=32, token_dim=16, time_embed_dim=16, num_train_steps=20,
             num_inference_steps=3)
 
 

@@ -12,7 +12,7 @@ from vls.policies.training import STATE_FILE, TrainRunConfig, train_policy
 
 TINY = [
     "policy.down_dims=[16, 32]", "policy.obs_hidden=32", "policy.cond_dim=32",
-    "policy.time_embed_dim=16", "policy.num_train_steps=20", "policy.num_inference_steps=4",
+    "policy.token_dim=16", "policy.time_embed_dim=16", "policy.num_train_steps=20", "policy.num_inference_steps=4",
     "train.batch_size=32", "train.warmup_steps=20", "train.log_every=10", "train.lr=3e-3",
 ]
 

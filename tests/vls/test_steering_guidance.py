@@ -6,6 +6,8 @@ import pytest
 import torch
 
 from vls.steering.guidance import (
+    clean_shift,
+    clip_clean_shift,
     clip_correction,
     guidance_correction,
     normalized_reward,
@@ -40,6 +42,23 @@ def test_clip_keeps_direction_and_bounds_rms():
     torch.testing.assert_close(out[1], corr[1])  # under the bound: unchanged
     torch.testing.assert_close(out[0] / out[0].norm(), corr[0] / corr[0].norm())
     assert clip_correction(corr, None) is corr
+
+
+@pytest.mark.parametrize("kind, time", [("diffusion", 12), ("diffusion", 90), ("flow", 0.3)])
+def test_x0_clip_bounds_the_shift_of_the_clean_estimate(kind, time):
+    pol = _policy(kind)
+    x = torch.randn(3, 1, 2, generator=torch.Generator().manual_seed(3))
+    out = pol.model_output(x, time, None)
+    corr = torch.tensor([[[40.0, -30.0]], [[0.001, 0.002]], [[-5.0, 0.0]]])
+    clipped = clip_clean_shift(pol, corr, time, 0.05)
+    est = (pol.schedule.predict_x0 if kind == "diffusion" else pol.schedule.predict_x1)
+    shift = est(x, out + clipped, time) - est(x, out, time)  # the estimate really moves this much
+    torch.testing.assert_close(shift, clean_shift(pol, clipped, time))
+    rms = shift.flatten(1).pow(2).mean(1).sqrt()
+    assert rms[0].item() == pytest.approx(0.05) and rms[2].item() == pytest.approx(0.05)
+    torch.testing.assert_close(clipped[1], corr[1])  # small corrections pass unchanged
+    torch.testing.assert_close(clipped[0] / clipped[0].norm(), corr[0] / corr[0].norm())
+    assert clip_clean_shift(pol, corr, time, None) is corr
 
 
 def test_gradient_runs_through_unnormalize_and_adapter():

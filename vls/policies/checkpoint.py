@@ -112,8 +112,11 @@ def read_config(folder: str | Path) -> PolicyConfig:
         raise CheckpointError(f"{file} is not a {FORMAT} config (needs 'format' and 'policy' keys)")
     if data.get("version") != VERSION:
         raise CheckpointError(f"{file} has format version {data.get('version')}, this code reads {VERSION}")
+    policy = dict(data["policy"])
+    # configs written before object tokens existed describe a U-Net without them
+    policy.setdefault("token_dim", 0)
     try:
-        return from_dict(PolicyConfig, data["policy"], where=f"{file}:policy")
+        return from_dict(PolicyConfig, policy, where=f"{file}:policy")
     except (TypeError, ValueError) as exc:
         raise CheckpointError(f"{file} holds an invalid policy config: {exc}") from exc
 

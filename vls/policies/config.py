@@ -23,9 +23,9 @@ class PolicyConfig:
     action_dim: D (7 joint-position targets + 1 gripper command).
     qpos_dim, gripper_dim, ee_dim: proprioception sizes; max_objects, object_dim: object slots.
     num_kinds: object categories in the slot's last column (0 cube, 1 plate, 2 other).
-    down_dims, kernel_size, n_groups, time_embed_dim: temporal U-Net (``vls.policies.unet``);
-    position_channels: extra input channels telling the U-Net each step's place in the chunk.
-    obs_hidden, cond_dim: observation encoder width and output size.
+    down_dims, kernel_size, n_groups, time_embed_dim: temporal U-Net (``vls.policies.unet``).
+    obs_hidden, cond_dim: observation encoder width and size of its global output.
+    token_dim: per-object tokens the U-Net's bottleneck attends to (0 = global vector only).
     num_train_steps: K of the DDPM schedule (diffusion only).
     num_inference_steps: default denoising steps for ``sample``.
     eta: DDIM stochasticity for diffusion sampling (0 deterministic DDIM, 1 DDPM-like).
@@ -48,9 +48,9 @@ class PolicyConfig:
     kernel_size: int = 5
     n_groups: int = 8
     time_embed_dim: int = 64
-    position_channels: int = 0
     obs_hidden: int = 128
     cond_dim: int = 128
+    token_dim: int = 64
     num_train_steps: int = 100
     num_inference_steps: int = 10
     eta: float = 0.0
@@ -85,8 +85,8 @@ class PolicyConfig:
             raise ValueError(f"down_dims {bad} are not divisible by n_groups={self.n_groups}")
         if self.kernel_size % 2 == 0:
             raise ValueError(f"kernel_size must be odd, got {self.kernel_size}")
-        if self.position_channels < 0:
-            raise ValueError(f"position_channels must be >= 0, got {self.position_channels}")
+        if self.token_dim < 0:
+            raise ValueError(f"token_dim must be >= 0, got {self.token_dim}")
         if self.time_embed_dim % 2:
             raise ValueError(f"time_embed_dim must be even, got {self.time_embed_dim}")
         if self.kind == "diffusion" and self.num_inference_steps > self.num_train_steps:
@@ -102,6 +102,13 @@ class PolicyConfig:
             raise ValueError(f"clip_sample must be positive or null, got {self.clip_sample}")
         if self.flow_time_scale <= 0:
             raise ValueError(f"flow_time_scale must be positive, got {self.flow_time_scale}")
+
+    @property
+    def encoding_dim(self) -> int:
+        """Size C of ``encode``'s output: global vector, then S tokens, then the S-slot mask."""
+        if not self.token_dim:
+            return self.cond_dim
+        return self.cond_dim + self.max_objects * (self.token_dim + 1)
 
     @property
     def proprio_dim(self) -> int:

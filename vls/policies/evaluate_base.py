@@ -34,7 +34,8 @@ EVAL_SEED_OFFSET = 100_000  # episode seeds far from the demo seeds (0 .. N-1)
 
 
 def evaluate_cell(policy, task: str, perturbation: str, episodes: int, seed: int, *,
-                  num_steps: int | None = None, progress=None) -> dict:
+                  num_steps: int | None = None, action_steps: int | None = None,
+                  progress=None) -> dict:
     """``episodes`` base-policy episodes of ``task`` under ``perturbation`` -> summary row."""
     from sim import make_env
     from vls.policies.rollout import run_base_episode
@@ -43,7 +44,8 @@ def evaluate_cell(policy, task: str, perturbation: str, episodes: int, seed: int
     results = []
     for i in range(episodes):
         ep_seed = EVAL_SEED_OFFSET + seed + i
-        results.append(run_base_episode(env, policy, seed=ep_seed, num_steps=num_steps))
+        results.append(run_base_episode(env, policy, seed=ep_seed, num_steps=num_steps,
+                                        n_action_steps=action_steps))
         if progress is not None:
             progress(results[-1])
     env.close()
@@ -98,6 +100,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--perturbations", nargs="+", default=["none", "position"])
     parser.add_argument("--episodes", type=int, default=100)
     parser.add_argument("--num-steps", type=int, default=None, help="denoising steps (policy default)")
+    parser.add_argument("--action-steps", type=int, default=None,
+                        help="actions executed per chunk (policy default)")
     parser.add_argument("--latency", action="store_true", help="also time unsteered chunks")
     parser.add_argument("--threads", type=int, default=1, help="torch CPU threads")
     parser.add_argument("--seed", type=int, default=0)
@@ -132,7 +136,8 @@ def main(argv: list[str] | None = None) -> int:
                     bar.set_postfix(valid=f"{valid[0] / bar.n:.2f}", refresh=False)
 
                 row = evaluate_cell(policy, task, pert, args.episodes, args.seed,
-                                    num_steps=args.num_steps, progress=progress)
+                                    num_steps=args.num_steps, action_steps=args.action_steps,
+                                    progress=progress)
                 bar.close()
                 row["checkpoint"] = ckpt
                 rows.append(row)

@@ -44,10 +44,11 @@ class ChunkPolicy(nn.Module):
         self.normalizer = Normalizer(cfg)
         self.obs_encoder = ObsEncoder(
             cfg.proprio_dim, cfg.num_kinds, cfg.obs_hidden, cfg.cond_dim, max_slots=cfg.max_objects,
+            token_dim=cfg.token_dim,
         )
         self.net = TemporalUNet(
             cfg.action_dim, cfg.cond_dim, tuple(cfg.down_dims), cfg.kernel_size, cfg.n_groups,
-            cfg.time_embed_dim, cfg.position_channels,
+            cfg.time_embed_dim, cfg.token_dim,
         )
 
     @property
@@ -71,7 +72,8 @@ class ChunkPolicy(nn.Module):
 
     def encode(self, obs: Mapping) -> Tensor:
         """Observation dict (numpy or tensors; unbatched or ``(B, ...)``) -> ``cond (B, C)``
-        (``B = 1`` when unbatched)."""
+        (``B = 1`` when unbatched), ``C = cfg.encoding_dim``: the global vector, then (when
+        ``token_dim > 0``) the flattened object tokens and the slot mask. Treat it as opaque."""
         self.check_obs(obs)
         dev = self.device
         t = {k: _as_tensor(obs[k], dev) for k in OBS_KEYS}
@@ -80,7 +82,21 @@ class ChunkPolicy(nn.Module):
         proprio = torch.cat([t[k] for k in PROPRIO_KEYS], dim=-1)
         p, xyz, rel = self.normalizer.normalize_obs(proprio, t["objects"])
         kinds = t["objects"][..., 3].round().long()
-        return self.obs_encoder(p, xyz, rel, kinds, t["object_mask"])
+        glob, tokens, valid = self.obs_encoder(p, xyz, rel, kinds, t["object_mask"])
+        if not self.cfg.token_dim:
+            return glob
+        return torch.cat([glob, tokens.flatten(1), valid.to(glob.dtype)], dim=-1)
+
+    def split_cond(self, cond: Tensor) -> tuple[Tensor, Tensor | None, Tensor | None]:
+        """``cond (B, C)`` -> ``(global (B, cond_dim), tokens (B, S, E) | None, valid (B, S) | None)``."""
+        cfg = self.cfg
+        if cond.shape[-1] != cfg.encoding_dim:
+            raise ValueError(f"cond has {cond.shape[-1]} features, this policy's encode gives {cfg.encoding_dim}")
+        if not cfg.token_dim:
+            return cond, None, None
+        G, S, E = cfg.cond_dim, cfg.max_objects, cfg.token_dim
+        tokens = cond[:, G: G + S * E].reshape(cond.shape[0], S, E)
+        return cond[:, :G], tokens, cond[:, G + S * E:] > 0.5
 
     # -- actions ------------------------------------------------------------------------------
     def normalize(self, actions: Tensor) -> Tensor:
@@ -99,7 +115,8 @@ class ChunkPolicy(nn.Module):
     def model_output(self, x: Tensor, time: int | float | Tensor, cond: Tensor) -> Tensor:
         """``x (B, T, D)`` at diffusion step ``k`` / flow time ``t`` (scalar or ``(B,)``),
         ``cond (1 or B, C)`` -> ε (diffusion) or velocity (flow), ``(B, T, D)``."""
-        return self.net(x, self.network_time(time, x.shape[0]).to(x.device), cond)
+        glob, tokens, valid = self.split_cond(cond)
+        return self.net(x, self.network_time(time, x.shape[0]).to(x.device), glob, tokens, valid)
 
     def loss(self, actions_n: Tensor, cond: Tensor, generator: torch.Generator | None = None) -> Tensor:
         """Training loss (scalar) on normalized chunks ``(B, T, D)`` with ``cond (B, C)``."""

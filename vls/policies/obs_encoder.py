@@ -12,8 +12,11 @@ each slot knows its neighbours. The set is then summarized two ways:
   independent of the slot order while keeping every object's coordinates disentangled, which a
   multimodal policy needs to commit to *one* object.
 
-Empty slots never influence the result and the output does not depend on slot order, so
-distractors can fill any free slot. Inputs are already normalized (``vls.policies.normalizer``);
+Besides this global vector the encoder returns one token per filled slot; the U-Net attends to
+them from its bottleneck (``vls.policies.unet.SlotCrossAttention``), so a noisy chunk can be
+compared with each object directly, which is how a multimodal policy learns which object the
+chunk is heading for. Empty slots never influence the result and the output does not depend
+on slot order, so distractors can fill any free slot. Inputs are already normalized (``vls.policies.normalizer``);
 no instruction is encoded.
 """
 
@@ -21,6 +24,11 @@ from __future__ import annotations
 
 import torch
 from torch import Tensor, nn
+
+
+class _Empty(nn.Module):
+    def forward(self, x: Tensor) -> Tensor:
+        return x[..., :0]
 
 
 class ObsEncoder(nn.Module):
@@ -31,11 +39,12 @@ class ObsEncoder(nn.Module):
     num_kinds: object categories (0 cube, 1 plate, 2 other).
     hidden: width of the slot and proprio MLPs and of the attention layer.
     max_slots: S; slot_features: learned features per slot in the ordered summary.
+    token_dim: size of the per-slot tokens returned for the denoiser's cross-attention.
     """
 
     def __init__(
         self, proprio_dim: int = 11, num_kinds: int = 3, hidden: int = 128, out_dim: int = 128,
-        num_heads: int = 4, max_slots: int = 6, slot_features: int = 16,
+        num_heads: int = 4, max_slots: int = 6, slot_features: int = 16, token_dim: int = 0,
     ) -> None:
         super().__init__()
         if hidden % num_heads:
@@ -52,6 +61,7 @@ class ObsEncoder(nn.Module):
         self.slot_mlp = nn.Sequential(nn.Linear(hidden, hidden), nn.Mish(), nn.Linear(hidden, hidden))
         self.slot_out = nn.Linear(hidden, slot_features)
         self.max_slots = max_slots
+        self.token = nn.Linear(6 + hidden, token_dim) if token_dim else _Empty()
         ordered = max_slots * (6 + slot_features)
         self.out = nn.Sequential(
             nn.Linear(3 * hidden + ordered, out_dim), nn.Mish(), nn.Linear(out_dim, out_dim),
@@ -59,7 +69,9 @@ class ObsEncoder(nn.Module):
 
     def forward(
         self, proprio: Tensor, slots_xyz: Tensor, slots_rel: Tensor, kinds: Tensor, mask: Tensor,
-    ) -> Tensor:
+    ) -> tuple[Tensor, Tensor, Tensor]:
+        """Returns ``(global (B, out_dim), tokens (B, S, token_dim), valid (B, S) bool)``; the
+        per-slot tokens let the denoiser attend to single objects (``token_dim = 0``: empty)."""
         B, S, _ = slots_xyz.shape
         if S != self.max_slots:
             raise ValueError(f"expected {self.max_slots} object slots, got {S}")
@@ -88,4 +100,6 @@ class ObsEncoder(nn.Module):
         order = key.argsort(dim=1, stable=True)  # (B, S)
         per_slot = torch.cat([slots_xyz, slots_rel, self.slot_out(h)], dim=-1) * m
         ordered = per_slot.gather(1, order[..., None].expand_as(per_slot)).flatten(1)
-        return self.out(torch.cat([p, hmax, hmean, ordered], dim=-1))
+        glob = self.out(torch.cat([p, hmax, hmean, ordered], dim=-1))
+        tokens = self.token(torch.cat([slots_xyz, slots_rel, h], dim=-1)) * m
+        return glob, tokens, valid

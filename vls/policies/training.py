@@ -53,7 +53,7 @@ class TrainConfig:
 
     steps: int = 6000
     batch_size: int = 128
-    lr: float = 1e-3
+    lr: float = 3e-3
     warmup_steps: int = 200
     final_lr_ratio: float = 0.05
     weight_decay: float = 1e-6

@@ -6,10 +6,9 @@ Every residual block is two ``Conv1d -> GroupNorm -> Mish`` layers along the tim
 FiLM modulation (per-channel scale and shift) computed from the conditioning vector
 concatenated with a sinusoidal embedding of the denoising time.
 
-Optional ``position_channels`` append fixed features of each step's index in the chunk (a ramp,
-then cosines) to the input. Convolutions alone only learn where a step sits from the zero
-padding at the chunk's ends; with the index given, a time profile that depends only on the
-observation (where the arm should be at step 5 versus step 15) is much quicker to learn.
+With ``token_dim > 0`` the bottleneck features also cross-attend to per-object tokens from the
+observation encoder (``SlotCrossAttention``): the noisy chunk can be compared with every object,
+which is what lets a policy trained on play data commit to one object per chunk.
 
 The temporal length is halved after every level but the last, so ``T`` must be divisible by
 ``2 ** (len(down_dims) - 1)`` (T = 16 with three levels: 16 -> 8 -> 4).
@@ -67,6 +66,28 @@ class FiLMResidualBlock(nn.Module):
         return h + self.skip(x)
 
 
+class SlotCrossAttention(nn.Module):
+    """``h (B, C, T)`` attends to object tokens ``(B, S, E)`` (``valid (B, S)``); residual add.
+
+    Rows without any valid token get no update.
+    """
+
+    def __init__(self, channels: int, token_dim: int, num_heads: int = 4) -> None:
+        super().__init__()
+        self.norm = nn.LayerNorm(channels)
+        self.attn = nn.MultiheadAttention(channels, num_heads, kdim=token_dim, vdim=token_dim,
+                                          batch_first=True)
+
+    def forward(self, h: Tensor, tokens: Tensor, valid: Tensor) -> Tensor:
+        S = tokens.shape[1]
+        any_valid = valid.any(dim=1, keepdim=True)  # (B, 1)
+        key_mask = ~(valid | (~any_valid & (torch.arange(S, device=h.device) == 0)))
+        q = self.norm(h.transpose(1, 2))
+        a, _ = self.attn(q, tokens, tokens, key_padding_mask=key_mask, need_weights=False)
+        a = a * any_valid[..., None].to(a.dtype)
+        return h + a.transpose(1, 2)
+
+
 class TemporalUNet(nn.Module):
     """Conditional 1-D U-Net: ``x (B, T, D), time (B,), cond (B, C) -> (B, T, D)``.
 
@@ -74,12 +95,12 @@ class TemporalUNet(nn.Module):
     cond_dim: C, size of the observation embedding.
     down_dims: channels per level; the last level is the bottleneck.
     time_embed_dim: size of the sinusoidal time features (then an MLP of 4x that width).
-    position_channels: fixed step-index features appended to the input (0 = none).
+    token_dim: size of object tokens for cross-attention at the bottleneck (0 = none).
     """
 
     def __init__(
         self, action_dim: int, cond_dim: int, down_dims: tuple[int, ...] = (64, 128, 256),
-        kernel_size: int = 5, n_groups: int = 8, time_embed_dim: int = 64, position_channels: int = 0,
+        kernel_size: int = 5, n_groups: int = 8, time_embed_dim: int = 64, token_dim: int = 0,
     ) -> None:
         super().__init__()
         if not down_dims:
@@ -88,7 +109,6 @@ class TemporalUNet(nn.Module):
             if c % n_groups:
                 raise ValueError(f"every entry of down_dims must be divisible by n_groups={n_groups}, got {c}")
         self.down_levels = len(down_dims)
-        self.position_channels = position_channels
         self.time_embed = nn.Sequential(
             SinusoidalEmbedding(time_embed_dim),
             nn.Linear(time_embed_dim, 4 * time_embed_dim),
@@ -98,7 +118,7 @@ class TemporalUNet(nn.Module):
         film_dim = time_embed_dim + cond_dim
         block = lambda a, b: FiLMResidualBlock(a, b, film_dim, kernel_size, n_groups)  # noqa: E731
 
-        dims = [action_dim + position_channels, *down_dims]
+        dims = [action_dim, *down_dims]
         self.down = nn.ModuleList()
         for i, (c_in, c_out) in enumerate(zip(dims[:-1], dims[1:], strict=True)):
             last = i == len(down_dims) - 1
@@ -108,6 +128,7 @@ class TemporalUNet(nn.Module):
             ]))
         mid = down_dims[-1]
         self.mid = nn.ModuleList([block(mid, mid), block(mid, mid)])
+        self.cross = SlotCrossAttention(mid, token_dim) if token_dim else None
         self.up = nn.ModuleList()
         for c_skip, c_out in zip(reversed(down_dims[1:]), reversed(down_dims[:-1]), strict=True):
             self.up.append(nn.ModuleList([
@@ -119,13 +140,12 @@ class TemporalUNet(nn.Module):
             nn.Conv1d(down_dims[0], action_dim, 1),
         )
 
-    def _positions(self, T: int, like: Tensor) -> Tensor:
-        """``(1, position_channels, T)``: where each chunk step sits (a ramp, then cosines)."""
-        idx = torch.linspace(0.0, 1.0, T, device=like.device, dtype=like.dtype)
-        feats = [2 * idx - 1] + [torch.cos(torch.pi * j * idx) for j in range(1, self.position_channels)]
-        return torch.stack(feats)[None]
-
-    def forward(self, x: Tensor, time: Tensor, cond: Tensor) -> Tensor:
+    def forward(
+        self, x: Tensor, time: Tensor, cond: Tensor, tokens: Tensor | None = None,
+        valid: Tensor | None = None,
+    ) -> Tensor:
+        """``tokens (1 or B, S, E)``, ``valid (1 or B, S)``: object tokens (needed when
+        ``token_dim > 0``)."""
         B, T, _ = x.shape
         factor = 2 ** (self.down_levels - 1)
         if T % factor:
@@ -137,13 +157,17 @@ class TemporalUNet(nn.Module):
         film = torch.cat([self.time_embed(time.to(x.dtype)), cond], dim=-1)
 
         h = x.transpose(1, 2)  # (B, D, T)
-        if self.position_channels:
-            h = torch.cat([h, self._positions(T, h).expand(B, -1, -1)], dim=1)
         skips = []
         for block1, block2, downsample in self.down:
             h = block2(block1(h, film), film)
             skips.append(h)
             h = downsample(h)
+        if self.cross is not None:
+            if tokens is None or valid is None:
+                raise ValueError("this U-Net attends to object tokens: pass tokens and valid")
+            if tokens.shape[0] == 1 and B > 1:
+                tokens, valid = tokens.expand(B, -1, -1), valid.expand(B, -1)
+            h = self.cross(h, tokens, valid)
         for block in self.mid:
             h = block(h, film)
         # Each up level concatenates the skip of the resolution it starts at (bottleneck first);

@@ -39,6 +39,11 @@ class SteeringConfig:
         back to the noisy chunk: no backward pass through the policy, the cost of "noisy").
     guidance_clip: bound on the guidance correction, as its root-mean-square per action element
         in model-output units (ε or v); ``None`` = unbounded. The correction keeps its direction.
+    guidance_x0_clip: bound on how far one guided update moves the clean-action estimate, as the
+        RMS per element of that shift in normalized action units (diffusion: ``Δx̂0 = λ (1 - ᾱ_k)
+        / sqrt(ᾱ_k) · ∇R``, flow: ``Δx̂1 = (1 - t) λ ∇R``); ``None`` = unbounded. A trust region:
+        with rewards whose gradient stays large near the optimum (squared distances), a strong
+        λ would otherwise overshoot on the last, low-noise steps. Applied after ``guidance_clip``.
     rbf: repulsion between particles (Eq. 6) during the first ``rbf_early_fraction`` of steps.
     rbf_coef: its scale, used in place of λ in Eq. 2 / Eq. 3 (Table 2: 20).
     rbf_kernel: "paper" = inverse distance 1 / (‖a_i - a_j‖ + ε) (Eq. 6); "median" = Gaussian RBF
@@ -71,6 +76,7 @@ class SteeringConfig:
     lambda_max: float = 100.0
     score_on: ScoreOn = "noisy"
     guidance_clip: float | None = None
+    guidance_x0_clip: float | None = None
     rbf: bool = True
     rbf_coef: float = 20.0
     rbf_early_fraction: float = 0.3
@@ -103,7 +109,7 @@ class SteeringConfig:
         _choice("resample", self.resample, Resampler)
         _choice("resample_trigger", self.resample_trigger, Trigger)
         _choice("select", self.select, Select)
-        for name in ("guidance_clip", "clip_x0", "clip_output"):
+        for name in ("guidance_clip", "guidance_x0_clip", "clip_x0", "clip_output"):
             value = getattr(self, name)
             if value is not None and value <= 0:
                 raise ValueError(f"steering.{name} must be > 0 or null, got {value}")

@@ -153,6 +153,25 @@ def guidance_correction(
     return scale * grad
 
 
+def clean_shift(policy: DenoisingPolicy, correction: Tensor, time: int | float) -> Tensor:
+    """How much an additive ``correction (B, T, D)`` to the model output moves the clean estimate:
+    ``-sqrt(1 - ᾱ_k) / sqrt(ᾱ_k) · correction`` (diffusion), ``(1 - t) · correction`` (flow).
+    Both estimates are linear in the model output, so this is the estimate of a zero chunk."""
+    return clean_estimate(policy, torch.zeros_like(correction), correction, time)
+
+
+def clip_clean_shift(
+    policy: DenoisingPolicy, correction: Tensor, time: int | float, max_rms: float | None,
+) -> Tensor:
+    """Scale each particle's ``correction (B, T, D)`` down so the shift it causes in the clean
+    estimate (``clean_shift``) has RMS per element at most ``max_rms``; ``None``: unchanged."""
+    if max_rms is None:
+        return correction
+    rms = clean_shift(policy, correction, time).flatten(1).pow(2).mean(dim=1).sqrt()
+    factor = (max_rms / rms.clamp_min(1e-12)).clamp(max=1.0)
+    return correction * factor.view(-1, *([1] * (correction.dim() - 1)))
+
+
 def clip_correction(correction: Tensor, max_rms: float | None) -> Tensor:
     """Scale each particle's ``correction (B, T, D)`` down so its RMS per element is at most
     ``max_rms``; the direction is kept. ``None`` returns it unchanged."""

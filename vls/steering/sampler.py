@@ -42,6 +42,7 @@ from vls.policies.base import DenoisingPolicy
 from vls.steering.config import SteeringConfig
 from vls.steering.guidance import (
     Scored,
+    clip_clean_shift,
     clip_correction,
     guidance_correction,
     normalized_reward,
@@ -136,7 +137,8 @@ def steering_correction(
     repel: bool,
 ) -> tuple[Tensor, Tensor | None, Tensor | None]:
     """Additive correction to the model output at ``x (B, T, D)``: clipped reward guidance
-    (λ, Eq. 2 / 3) plus RBF repulsion (``rbf_coef``, same equations) when ``repel``.
+    (λ, Eq. 2 / 3; ``guidance_clip`` in model-output units, then ``guidance_x0_clip`` on the
+    shift of the clean estimate) plus RBF repulsion (``rbf_coef``, same equations) when ``repel``.
 
     Returns ``(correction, guidance norm, repulsion norm)``; a norm is None when its term is off.
     """
@@ -145,6 +147,7 @@ def steering_correction(
     if lam > 0 and s.grad is not None:
         with record_function("steer/guidance"):
             g = clip_correction(guidance_correction(policy, time, s.grad, lam), cfg.guidance_clip)
+            g = clip_clean_shift(policy, g, time, cfg.guidance_x0_clip)
             correction, g_norm = correction + g, _per_particle_norm(g)
     if repel:
         with record_function("steer/repulsion"):
