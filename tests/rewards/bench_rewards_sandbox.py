@@ -66,11 +66,11 @@ def main() -> None:
 
         def replay():
             x = traj.clone().requires_grad_(True)
-            prog.reward(1, keypoints, x).sum().backward()
+            prog.reward(1, keypoints, x).sum().backward()  # noqa: B023 (timed inside this iteration)
 
         def direct():
             x = traj.clone().requires_grad_(True)
-            fn(keypoints, x).backward()
+            fn(keypoints, x).backward()  # noqa: B023
 
         a, b = median_ms(replay), median_ms(direct)
         ratios.append(a / b)
