@@ -19,4 +19,5 @@ train:
   warmup_steps: 200
   ema: true
   ema_decay: 0.995
+  proprio_noise: 0.05
   save_every: 1000

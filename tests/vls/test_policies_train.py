@@ -1,5 +1,6 @@
 """Training: the loss falls on a small demo file, resuming equals an uninterrupted run, the CLI."""
 
+import numpy as np
 import pytest
 import torch
 
@@ -93,3 +94,18 @@ def test_cli_reports_bad_input(demos, tmp_path, capsys):
     rc = main(["train", "--policy", "flow", "--data", str(demos), "--out", str(tmp_path / "z"),
                "--set", "policy.max_objects=8", "--steps", "1"])
     assert rc == 2 and "obs/objects has shape" in capsys.readouterr().err
+
+
+def test_proprio_noise_keeps_the_observation_consistent():
+    from sim import robot
+    from vls.policies.adapters import JointToEETrajectory
+    from vls.policies.training import ProprioNoise
+
+    home = torch.tensor(np.array(robot.HOME_QPOS), dtype=torch.float32).repeat(64, 1)
+    obs = {"qpos": home, "ee_pos": torch.zeros(64, 3), "gripper": torch.ones(64, 1)}
+    out = ProprioNoise(0.05, "cpu")(obs, torch.Generator().manual_seed(0))
+    delta = out["qpos"] - home
+    assert 0.03 < delta.std().item() < 0.07 and torch.equal(out["gripper"], obs["gripper"])
+    assert torch.allclose(out["ee_pos"], JointToEETrajectory()(out["qpos"][:, None])[:, 0], atol=1e-6)
+    low = torch.tensor(np.array(robot.JOINT_LIMITS[:, 0]), dtype=torch.float32)
+    assert torch.all(out["qpos"] >= low)

@@ -23,6 +23,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
+import numpy as np
 import torch
 
 from vls.config import save_config, to_dict
@@ -49,6 +50,12 @@ class TrainConfig:
     Diffusion Policy, ``min(ema_decay, (1 + n) / (10 + n))``).
     save_every: steps between checkpoints; log_every: steps between loss-history entries.
     max_demos: use only the first N demos (None = all). num_threads: torch CPU threads.
+    proprio_noise: std [rad] of Gaussian noise added to the observed joint positions of each
+    window (the end-effector position is recomputed by forward kinematics of the arm, the action
+    labels stay as recorded). Scripted demos follow thin, noise-free paths; with the labels
+    being absolute joint targets, a perturbed start state paired with the nominal targets
+    teaches the policy to steer back onto the path, as DART-style noise injection would.
+    0 disables it (and needs no robot model).
     """
 
     steps: int = 6000
@@ -64,6 +71,7 @@ class TrainConfig:
     log_every: int = 25
     max_demos: int | None = None
     num_threads: int = 1
+    proprio_noise: float = 0.0
 
     def __post_init__(self) -> None:
         for name in ("steps", "batch_size", "save_every", "log_every", "num_threads"):
@@ -79,6 +87,8 @@ class TrainConfig:
             raise ValueError(f"train.ema_decay must be in [0, 1), got {self.ema_decay}")
         if self.grad_clip is not None and self.grad_clip <= 0:
             raise ValueError(f"train.grad_clip must be positive or null, got {self.grad_clip}")
+        if self.proprio_noise < 0:
+            raise ValueError(f"train.proprio_noise must be >= 0, got {self.proprio_noise}")
         if self.max_demos is not None and self.max_demos < 1:
             raise ValueError(f"train.max_demos must be >= 1 or null, got {self.max_demos}")
 
@@ -108,6 +118,27 @@ def lr_at(step: int, cfg: TrainConfig) -> float:
     progress = min((step - cfg.warmup_steps) / span, 1.0)
     low = cfg.lr * cfg.final_lr_ratio
     return low + 0.5 * (cfg.lr - low) * (1 + math.cos(math.pi * progress))
+
+
+class ProprioNoise:
+    """Perturb ``qpos`` by N(0, std²) within the joint limits and recompute ``ee_pos`` by FK."""
+
+    def __init__(self, std: float, device: str | torch.device) -> None:
+        from sim import robot
+        from vls.policies.adapters import JointToEETrajectory
+
+        self.std = std
+        self.fk = JointToEETrajectory(device)
+        limits = torch.tensor(np.array(robot.JOINT_LIMITS), dtype=torch.float32, device=device)
+        self.low, self.high = limits[:, 0], limits[:, 1]
+
+    @torch.no_grad()
+    def __call__(self, obs: dict[str, torch.Tensor], generator: torch.Generator) -> dict[str, torch.Tensor]:
+        q = obs["qpos"]
+        noisy = q + self.std * torch.randn(q.shape, generator=generator, device=q.device)
+        noisy = torch.maximum(torch.minimum(noisy, self.high), self.low)
+        ee = self.fk(noisy[:, None, :])[:, 0]
+        return dict(obs, qpos=noisy, ee_pos=ee)
 
 
 class EMA:
@@ -209,6 +240,7 @@ def _train(cfg: TrainRunConfig, data, out: Path, *, seed, device, resume, progre
     )
     generator = torch.Generator(device=device).manual_seed(seed)
     ema = EMA(policy, tc.ema_decay) if tc.ema else None
+    perturb = ProprioNoise(tc.proprio_noise, device) if tc.proprio_noise > 0 else None
     history_steps: list[int] = []
     history_loss: list[float] = []
     start, prior_wall = 0, 0.0
@@ -275,6 +307,9 @@ def _train(cfg: TrainRunConfig, data, out: Path, *, seed, device, resume, progre
             group["lr"] = lr_at(step, tc)
         idx = torch.randint(N, (tc.batch_size,), generator=generator, device=device).cpu()
         obs, actions = windows.batch(idx)
+        obs = {k: v.to(device) for k, v in obs.items()}
+        if perturb is not None:
+            obs = perturb(obs, generator)
         cond = policy.encode(obs)
         loss = policy.loss(policy.normalize(actions.to(device)), cond, generator)
         optimizer.zero_grad(set_to_none=True)
