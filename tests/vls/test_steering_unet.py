@@ -64,3 +64,24 @@ def test_guidance_raises_the_reward_through_the_ee_adapter(kind, adapter):
     full, _ = resolve_method("vls", replace(cfg, num_steps=3))
     res = steer(pol, cond, reach, adapter, full, lam=20.0, generator=torch.Generator().manual_seed(1))
     assert torch.isfinite(res.particles).all() and res.trace["lambda"].shape == (3,)
+
+
+@pytest.mark.parametrize("kind", ["diffusion", "flow"])
+def test_tabletop_preset_steers_the_unet_toward_a_reward_in_square_metres(kind, adapter):
+    from vls.steering import load_preset
+
+    pol = tiny(kind)
+    target = torch.tensor([0.5, 0.2, 0.1])
+
+    def reach(traj):  # the scale of the mock VLM's programs: -(distance in m)^2, ~ -0.01..-0.1
+        return -((traj - target) ** 2).sum(-1).mean(-1)
+
+    s, _ = load_preset("tabletop", ["steering.batch_size=6", "steering.num_steps=4"])
+    cond = pol.encode(OBS)
+    plain, _ = resolve_method("vls-no-grad", s)
+    a = steer(pol, cond, reach, adapter, s, generator=torch.Generator().manual_seed(2))
+    b = steer(pol, cond, reach, adapter, s, generator=torch.Generator().manual_seed(2))
+    assert torch.equal(a.chunk, b.chunk) and not a.warnings
+    unguided = steer(pol, cond, reach, adapter, plain, generator=torch.Generator().manual_seed(2))
+    assert a.reward > unguided.reward
+    assert pol.normalize(a.particles).abs().max() <= s.clip_output + 1e-6
