@@ -1,8 +1,9 @@
 # The project's default for its own task world (sim/: the 7-DoF arm on the tabletop, touch_cube
 # and place_cube, diffusion policies trained on the scripted play data): `vls run` / `vls eval`
 # use it unless told otherwise (--set preset=calvin for the paper's Table 2 CALVIN column).
-# Tuned on touch_cube with the mock VLM (none / position / distractor / swap, seeds 0-37; see
-# the note of issue 6). Why each value differs from Table 2:
+# Tuned on touch_cube with the mock VLM (none / position, seeds 0-37) and measured on seeds 1000+
+# (issue 6 report: touch_cube 95-100% vs base 0-10%, diffusion and flow). Why each value differs
+# from Table 2:
 # - Rewards here are negative squared distances in m^2 (about -0.1 .. -0.001) over FK positions
 #   of normalized joint targets, so the gradient per action element is ~1e-2: lambda_max = 100
 #   barely tilts the policy (it stalls at ~8 cm from an out-of-distribution target), 1e4 does.
@@ -16,6 +17,9 @@
 # - Schmitt thresholds 0.95 / 0.85 and Eq. 8 offset 0.9: the normalized progress of a touch is
 #   relative to the first chunk's reward, and at 0.8 the hand is still 5-10 cm away; the mock
 #   VLM turns guidance off on "reward high", so the trigger must wait until contact is near.
+# - guidance_x0_clip stays off: 0.1 (diffusion) gives demonstration-like joint speeds (<= 0.09
+#   rad per step instead of ~0.19) and guards the last low-noise steps against overshoot, at
+#   ~50% longer touch episodes under `position`; 0.05 is too slow for flow policies (M = 1).
 steering:
   batch_size: 20          # sample batch size B (Table 2)
   num_steps: 10           # DDIM steps (Table 2: 100; 10 keeps a chunk ~0.5 s on one CPU core)

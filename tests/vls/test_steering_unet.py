@@ -76,7 +76,8 @@ def test_tabletop_preset_steers_the_unet_toward_a_reward_in_square_metres(kind, 
     def reach(traj):  # the scale of the mock VLM's programs: -(distance in m)^2, ~ -0.01..-0.1
         return -((traj - target) ** 2).sum(-1).mean(-1)
 
-    s, _ = load_preset("tabletop", ["steering.batch_size=6", "steering.num_steps=4"])
+    s, _ = load_preset("tabletop", ["steering.batch_size=4", "steering.num_steps=3",
+                                    "steering.mcmc_steps=2"])
     cond = pol.encode(OBS)
     plain, _ = resolve_method("vls-no-grad", s)
     a = steer(pol, cond, reach, adapter, s, generator=torch.Generator().manual_seed(2))
