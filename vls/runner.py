@@ -100,7 +100,9 @@ class RunConfig:
     video: VideoConfig = field(default_factory=VideoConfig)
     steering: SteeringConfig = field(default_factory=SteeringConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
-    perception: PerceptionConfig = field(default_factory=PerceptionConfig)
+    # a distractor can hide an object from the camera: the episode goes on (unsteered when the
+    # instruction's target is the hidden one) instead of crashing on ObjectNotFoundError
+    perception: PerceptionConfig = field(default_factory=lambda: PerceptionConfig(on_missing="warn"))
     vlm: VLMConfig = field(default_factory=VLMConfig)
 
     def __post_init__(self) -> None:
@@ -351,6 +353,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
 
     # 1. perception on the first frame
     kp, frames = perceive_env(env, cfg.perception)
+    notes.extend(f"perception found no keypoints for {name!r}: {why}" for name, why in kp.missing.items())
     cams = {name: env.camera(name, cfg.perception.width, cfg.perception.height) for name in frames}
     rec.add_perception(0, {n: dict(f) for n, f in frames.items()}, {n: _camera_dict(c, n) for n, c in cams.items()}, {
         "xyz": np.asarray(kp.xyz, np.float64), "labels": list(kp.labels), "pixels": np.asarray(kp.pixels),

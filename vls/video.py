@@ -77,7 +77,11 @@ def draw_overlay(
                         0.3 * scale, KEYPOINT_COLOR, 1, cv2.LINE_AA)
     for j, text in enumerate(lines):
         org = (6, 16 * scale // 2 + 6 + j * 12 * scale // 2 * 2)
-        cv2.putText(img, text, org, cv2.FONT_HERSHEY_SIMPLEX, 0.35 * scale, (0, 0, 0), 2, cv2.LINE_AA)
+        # a dark halo from 1-px shifted copies: a thicker stroke would not do, as OpenCV's font
+        # engine spaces a thicker weight wider and the two strings drift apart along the line
+        for dx, dy in ((-1, 0), (1, 0), (0, -1), (0, 1)):
+            cv2.putText(img, text, (org[0] + dx, org[1] + dy), cv2.FONT_HERSHEY_SIMPLEX, 0.35 * scale,
+                        (0, 0, 0), 1, cv2.LINE_AA)
         cv2.putText(img, text, org, cv2.FONT_HERSHEY_SIMPLEX, 0.35 * scale, TEXT_COLOR, 1, cv2.LINE_AA)
     return img
 

@@ -106,3 +106,13 @@ def test_steered_episode_replays_exactly_and_what_if_differs(tmp_path, tiny_chec
     what_if = replay_episode(folder, ["steering.lambda_max=0.0"])
     assert what_if["mode"] == "what-if" and not what_if["identical"]
     assert what_if["max_abs_action_diff"] > 0 and what_if["summary"]["chunks_changed"] >= 1
+
+
+def test_object_hidden_by_a_distractor_runs_unsteered_instead_of_crashing(tmp_path, tiny_checkpoint):
+    # distractor scene 1011: a distractor hides the green cube from every camera
+    cfg = _tiny(tiny_checkpoint, "method=vls", "task=touch_cube", "perturbation=distractor", "seed=1011",
+                "instruction=touch the green cube", "video.enabled=false", "record=false")
+    ep = run_episodes(cfg, tmp_path, progress=False)["episodes"][0]
+    assert ep["error"] is None and not ep["steered"] and ep["steps"] > 0
+    assert any("no keypoints for 'green cube'" in n for n in ep["notes"])
+    assert any("ran unsteered" in n for n in ep["notes"])

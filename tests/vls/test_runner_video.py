@@ -39,3 +39,17 @@ def test_overlay_draws_at_the_projected_pixels_and_video_round_trips(tmp_path):
     frames = [f for f in imageio.get_reader(path)]  # list() trips over len() == inf
     assert len(frames) == 5 and frames[0].shape == (48, 64, 3)
     assert EpisodeVideo().save(tmp_path / "empty.mp4") is None
+
+
+def test_overlay_text_halo_hugs_the_letters():
+    # OpenCV spaces a thicker stroke wider: an outline drawn that way drifts off the letters
+    # towards the end of a line (the digits of "lambda 10000.0" looked doubled)
+    import cv2
+
+    line = "vls | stage 1/1 | lambda 10000.0"
+    img = draw_overlay(np.full((40, 320, 3), 128, np.uint8), np.eye(3), np.eye(4), lines=[line])
+    white = (img > 230).all(-1)
+    dark = (img < 60).all(-1)
+    near_white = cv2.dilate(white.astype(np.uint8), np.ones((3, 3), np.uint8), iterations=2).astype(bool)
+    assert white.sum() > 200 and dark.sum() > 200
+    assert (dark & ~near_white).sum() == 0

@@ -18,3 +18,14 @@ def test_bench_latency_writes_latency_json(tmp_path, capsys):
     assert "steer/base_prediction" in data["phases_ms"]
     assert (out / "profile.txt").exists() and "rbf_kernel: median" in (out / "config.yaml").read_text()
     assert "ratio" in capsys.readouterr().out
+    cfg = (out / "config.yaml").read_text()
+    assert "preset: tabletop" in cfg and "lambda_max: 10000.0" in cfg  # the default preset's value
+
+
+def test_bench_latency_preset_sets_the_steered_side(tmp_path):
+    out = tmp_path / "bench"
+    assert main(["bench", "latency", "--toy", "--preset", "calvin", "--B", "3", "--T", "2", "--steps", "2",
+                 "--repeats", "1", "--warmup", "0", "--no-profile", "--out", str(out)]) == 0
+    cfg = (out / "config.yaml").read_text()
+    assert "preset: calvin" in cfg and "lambda_max: 100.0" in cfg  # Table 2, CALVIN column
+    assert json.loads((out / "latency.json").read_text())["steps"] == 2  # --steps wins over the preset

@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from vls.cli import add_common
+from vls.steering.presets import PRESETS
 
 logger = logging.getLogger(__name__)
 
@@ -30,7 +31,9 @@ sandbox (rewards.compile_program) scored through the joint->EE adapter; when the
 unavailable the same program runs as direct torch code. A torch.profiler table and a phase
 breakdown of the steered chunk say where the time goes.
 
-Steering options: --config FILE (e.g. configs/steering/calvin.yaml) and --set steering.KEY=VALUE.
+Steering options: --preset NAME (default tabletop, the one `vls run` uses; calvin, libero_pro,
+real_world: the paper's Table 2 columns), then --config FILE and --set steering.KEY=VALUE.
+--B and --steps always win over the preset, so both sides run the same batch and step count.
 Writes DIR/latency.json {device, B, T, steps, unsteered_ms, steered_ms, ratio, ...},
 DIR/profile.txt and DIR/config.yaml.
 
@@ -62,6 +65,7 @@ class BenchConfig:
     """Resolved options of one latency benchmark (written beside latency.json)."""
 
     steering: Any  # SteeringConfig of the steered side
+    preset: str
     policy: str
     method: str
     device: str
@@ -88,6 +92,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, default=10, help="denoising steps (default 10)")
     parser.add_argument("--method", default="vls-no-mcmc",
                         help="steered method (default vls-no-mcmc; see vls.steering.methods)")
+    parser.add_argument("--preset", default="tabletop", choices=PRESETS,
+                        help="steering preset the steered side starts from (default tabletop)")
     parser.add_argument("--repeats", type=int, default=10, help="timed chunks per side (default 10)")
     parser.add_argument("--warmup", type=int, default=2, help="untimed chunks first (default 2)")
     parser.add_argument("--threads", type=int, default=1,
@@ -100,7 +106,7 @@ def run(args: argparse.Namespace) -> int:
     import torch
 
     from vls.config import build_config, save_config, to_dict
-    from vls.steering import SteeringConfig, resolve_method
+    from vls.steering import SteeringConfig, load_preset, resolve_method
 
     torch.manual_seed(args.seed)
     if args.threads < 1:
@@ -111,8 +117,8 @@ def run(args: argparse.Namespace) -> int:
             raise ValueError(f"--{name} must be >= 1, got {getattr(args, name)}")
     overrides = [o.removeprefix("steering.") for o in args.overrides]
     file_cfg = _steering_section(args.config)
-    steering = build_config(SteeringConfig, None, overrides, base={**to_dict(SteeringConfig()),
-                                                                   **file_cfg})
+    preset, _ = load_preset(args.preset)
+    steering = build_config(SteeringConfig, None, overrides, base={**to_dict(preset), **file_cfg})
     steering = replace(steering, batch_size=args.B, num_steps=args.steps)
     device = torch.device(args.device)
 
@@ -157,7 +163,7 @@ def run(args: argparse.Namespace) -> int:
         "device": str(device), "B": args.B, "T": T, "steps": args.steps,
         "unsteered_ms": round(un_ms, 3), "steered_ms": round(st_ms, 3),
         "ratio": round(st_ms / un_ms, 3),
-        "method": args.method, "policy": policy_name, "reward": reward_name,
+        "method": args.method, "preset": args.preset, "policy": policy_name, "reward": reward_name,
         "mcmc_steps": steered_cfg.inner_steps(policy.kind), "repeats": args.repeats,
         "unsteered_ms_all": [round(t, 3) for t in times["unsteered"]],
         "steered_ms_all": [round(t, 3) for t in times["steered"]],
@@ -165,7 +171,7 @@ def run(args: argparse.Namespace) -> int:
         "threads": torch.get_num_threads(),
     }
     (out / "latency.json").write_text(json.dumps(result, indent=2) + "\n")
-    save_config(BenchConfig(steering=steered_cfg, policy=policy_name, method=args.method,
+    save_config(BenchConfig(steering=steered_cfg, preset=args.preset, policy=policy_name, method=args.method,
                             device=str(device), B=args.B, T=T, steps=args.steps,
                             repeats=args.repeats, warmup=args.warmup, seed=args.seed),
                 out / "config.yaml")

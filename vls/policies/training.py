@@ -295,7 +295,7 @@ def _train(cfg: TrainRunConfig, data, out: Path, *, seed, device, resume, progre
         save_config(cfg, out / "train_config.yaml")
         if history_steps:
             plot_curve(history_steps, history_loss, out / CURVE_FILE,
-                       f"{cfg.policy.kind} on {Path(data).name} (seed {seed})")
+                       f"{cfg.policy.kind} on {Path(data).parent.name}/{Path(data).name} (seed {seed})")
 
     policy.train()
     t0 = time.perf_counter()
