@@ -5,6 +5,6 @@ tasks:
 perturbations: [none, position, distractor, swap]
 methods: [vls-no-grad, vls-no-fk, vls-no-rbf, vls-no-mcmc, vls-fixed-lambda, vls-single-threshold, best-of-n, itps]
 policies: [diffusion]
-episodes: 20
+episodes: 50
 seed: 1000
 overrides: ["preset=tabletop"]

@@ -7,6 +7,6 @@ tasks:
 perturbations: [none, position, distractor, swap]
 methods: [base, vls]
 policies: [diffusion]
-episodes: 20
+episodes: 50
 seed: 1000
 overrides: ["preset=tabletop"]

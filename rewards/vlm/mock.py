@@ -15,7 +15,9 @@ format (``num_stages``, ``stageN_guidance(keypoints, action_sequence)`` returnin
 Stage queries are answered from the request: ``reward_low`` -> reinforce the stage;
 ``reward_high`` on a grasp stage -> keep it with guidance off (the policy closes the gripper);
 ``reward_high`` elsewhere -> advance if a next stage exists, else guidance off;
-gripper closed on a grasp stage -> advance; gripper opened on the last (placing) stage -> done.
+gripper closed on a grasp stage -> advance; gripper opened on the last (placing) stage -> done
+when its normalized reward is at least ``RELEASED_AT_TARGET`` (the object was let go over the
+destination), else back to stage 1 to grasp it again.
 """
 
 from __future__ import annotations
@@ -31,6 +33,7 @@ from rewards.vlm.schema import RewardRequest, StageRequest
 
 HOVER_M = 0.10  # hover height above the release point during transport, metres
 CLEARANCE_M = 0.01  # released object's bottom above the destination's top, metres
+RELEASED_AT_TARGET = 0.8  # normalized last-stage reward at which a release counts as done
 
 _WEIGHTS = """\
     T = action_sequence.shape[1]
@@ -129,7 +132,10 @@ def decide_stage(request: StageRequest) -> tuple[int, bool, str, str]:
             return s + 1, True, "advance", "the gripper closed on the object; carry it to the next target"
         return s, True, "maintain", "the gripper closed; keep the current stage"
     if not has_next and not grasp:
-        return 0, False, "maintain", "the gripper opened at the last target; the task is done"
+        if request.normalized_reward is not None and request.normalized_reward >= RELEASED_AT_TARGET:
+            return 0, False, "maintain", "the gripper opened at the last target; the task is done"
+        if s > 1:
+            return 1, True, "reinforce", "the object was released away from the target; grasp it again"
     return s, True, "maintain", "the gripper opened before the stage was done; keep steering"
 
 
