@@ -35,6 +35,7 @@ from pathlib import Path
 import h5py
 import numpy as np
 
+from sim import robot
 from sim.expert import ExpertConfig, ScriptedExpert
 
 logger = logging.getLogger(__name__)
@@ -52,6 +53,11 @@ class DemoConfig:
     episodes: number of demos; demo i uses env seed ``seed + i``.
     targets: "random" (play data: uniform per role per demo) or a target name ("red cube").
     max_steps: cap on control steps per demo; 0 takes the task's horizon.
+    action_noise: std [rad] of Gaussian noise added to the executed joint targets in free-space
+        phases (DART, Laskey et al. 2017; ``ScriptedExpert.in_transit``): the expert's plan
+        continues from the perturbed command, so the recorded (clean) actions show how to
+        recover from small errors, the kind a learned policy makes. Contact and precise phases
+        stay noise-free so every demo still succeeds. 0 records the nominal trajectories.
     """
 
     task: str = "touch_cube"
@@ -60,6 +66,7 @@ class DemoConfig:
     seed: int = 0
     targets: str = "random"
     max_steps: int = 0
+    action_noise: float = 0.0
     expert: ExpertConfig = field(default_factory=ExpertConfig)
 
     def __post_init__(self) -> None:
@@ -76,6 +83,8 @@ class DemoConfig:
             raise ValueError(f"max_steps must be >= 0 (0 = task horizon), got {self.max_steps}")
         if not self.targets:
             raise ValueError('targets must be "random" or an object name such as "red cube"')
+        if not 0.0 <= self.action_noise <= 0.1:
+            raise ValueError(f"action_noise must be in [0, 0.1] rad, got {self.action_noise}")
 
 
 @dataclass
@@ -109,11 +118,15 @@ class Demo:
 
 
 def record_demo(env, expert: ScriptedExpert, seed: int, targets: str | dict = "random",
-                max_steps: int = 0) -> Demo:
-    """Reset ``env`` with ``seed`` and ``targets``, run the expert to its end and record it."""
+                max_steps: int = 0, action_noise: float = 0.0) -> Demo:
+    """Reset ``env`` with ``seed`` and ``targets``, run the expert to its end and record it.
+
+    action_noise: see ``DemoConfig``; the noise generator is seeded with ``seed``.
+    """
     t0 = time.perf_counter()
     obs = env.reset(seed=seed, targets=targets)
     expert.reset()
+    rng = np.random.default_rng(seed)
     horizon = max_steps or env.task.horizon
     frames: dict[str, list[np.ndarray]] = {k: [] for k in OBS_KEYS}
     actions, states = [], []
@@ -123,7 +136,13 @@ def record_demo(env, expert: ScriptedExpert, seed: int, targets: str | dict = "r
             frames[k].append(obs[k])
         states.append(np.concatenate([env.data.qpos, env.data.qvel]))
         actions.append(action)
-        obs = env.step(action)
+        executed = action
+        if action_noise > 0 and expert.in_transit:
+            executed = action.copy()
+            executed[:7] = np.clip(action[:7] + rng.normal(0.0, action_noise, 7),
+                                   robot.JOINT_LIMITS[:, 0], robot.JOINT_LIMITS[:, 1])
+            expert.q_cmd = executed[:7].copy()
+        obs = env.step(executed)
         expert.observe()
     failure = expert.failed
     if failure is None and not expert.done:
@@ -148,7 +167,7 @@ def iter_demos(cfg: DemoConfig) -> Iterator[Demo]:
     expert = ScriptedExpert(env, cfg.expert)
     try:
         for i in range(cfg.episodes):
-            demo = record_demo(env, expert, cfg.seed + i, cfg.targets, cfg.max_steps)
+            demo = record_demo(env, expert, cfg.seed + i, cfg.targets, cfg.max_steps, cfg.action_noise)
             if not demo.success:
                 logger.info("demo seed %d (%s) failed: %s", demo.seed, demo.targets, demo.failure)
             yield demo
@@ -177,6 +196,7 @@ def write_demos(path: str | Path, demos: list[Demo], cfg: DemoConfig) -> int:
                 "total": int(sum(d.steps for d in good)), "n_demos": len(good),
                 "env_args": json.dumps(env_args), "task": cfg.task,
                 "perturbation": cfg.perturbation, "seed": cfg.seed, "control_dt": control_dt,
+                "action_noise": cfg.action_noise,
                 "obs_keys": json.dumps(list(OBS_KEYS)), "format_version": FORMAT_VERSION,
             })
             for k, d in enumerate(good):

@@ -317,6 +317,15 @@ class ScriptedExpert:
             return "failed"
         return self.phases[self.index].name if self.index < len(self.phases) else "done"
 
+    @property
+    def in_transit(self) -> bool:
+        """True in a free-space phase (coarse tolerance, no contact or gripper wait), where small
+        execution errors are harmless and the plan simply recovers from them."""
+        if self.done:
+            return False
+        phase = self.phases[self.index]
+        return phase.tolerance >= self.cfg.tolerance and phase.wait == 0 and phase.until is None
+
     def act(self) -> np.ndarray:
         """Next action (8,): 7 joint targets [rad] + gripper command; holds still once done."""
         if self.done:

@@ -51,6 +51,21 @@ def test_failures_are_summarized_not_written(tmp_path):
     assert {d["seed"] for d in summary["demos"]} == {0, 1}
 
 
+def test_dart_noise_perturbs_the_approach_and_demos_still_succeed(touch_demos):
+    _, nominal = touch_demos
+    cfg = DemoConfig(task="touch_cube", episodes=3, seed=7, action_noise=0.01)
+    noisy, again = list(iter_demos(cfg)), list(iter_demos(cfg))
+    for n, d, d2 in zip(nominal, noisy, again, strict=True):
+        assert d.success and d.targets == n.targets
+        np.testing.assert_array_equal(d.actions, d2.actions)  # the noise is seeded per demo
+        k = min(n.steps, d.steps, 10)  # approach: the executed commands were perturbed
+        assert np.abs(d.obs["qpos"][1:k] - n.obs["qpos"][1:k]).max() > 1e-3
+        # the labels are the expert's replies to the perturbed states, not the nominal plan
+        assert np.abs(d.actions[1:k, :7] - n.actions[1:k, :7]).max() > 1e-3
+    with pytest.raises(ValueError, match="action_noise"):
+        DemoConfig(action_noise=0.5)
+
+
 def test_config_names_valid_choices():
     with pytest.raises(ValueError, match=r"unknown task 'touch'; choose from \['place_cube'"):
         DemoConfig(task="touch")

@@ -7,7 +7,7 @@ import pytest
 import torch
 
 from vls.policies import CheckpointError, PolicyConfig, load_policy, make_policy, save_checkpoint
-from vls.policies.checkpoint import check_compatible
+from vls.policies.checkpoint import check_compatible, resolve_checkpoint
 
 TINY = dict(down_dims=[16, 32], obs_hidden=32, cond_dim=32, token_dim=16, time_embed_dim=16, num_train_steps=20,
             num_inference_steps=4)
@@ -128,3 +128,26 @@ def test_missing_checkpoints_list_the_bundled_ones(tmp_path):
     (tmp_path / "empty").mkdir()
     with pytest.raises(CheckpointError, match="config.json is missing"):
         load_policy(tmp_path / "empty")
+
+
+@pytest.mark.parametrize("name", ["diffusion_touch_cube", "flow_touch_cube", "diffusion_place_cube",
+                                  "flow_place_cube"])
+def test_bundled_checkpoints_fit_their_task_and_sample_in_range(name):
+    from sim import make_env, robot
+
+    kind, task = name.split("_", 1)
+    env = make_env(task, seed=0)
+    ob = env.reset(seed=0)
+    policy = load_policy(name, obs=ob, action_dim=8)
+    assert policy.kind == kind and policy.horizon == 16 and policy.n_action_steps == 8
+    prov = json.loads((resolve_checkpoint(name) / "provenance.json").read_text())
+    assert prov["data_attrs"]["task"] == task and len(prov["data_sha256"]) == 64
+    gen = torch.Generator().manual_seed(0)
+    chunk = policy.sample(ob, 4, generator=gen)
+    again = policy.sample(ob, 4, generator=torch.Generator().manual_seed(0))
+    assert chunk.shape == (4, 16, 8) and torch.isfinite(chunk).all()
+    assert torch.equal(chunk, again)
+    limits = torch.as_tensor(robot.JOINT_LIMITS, dtype=chunk.dtype)
+    assert ((chunk[..., :7] >= limits[:, 0] - 0.1) & (chunk[..., :7] <= limits[:, 1] + 0.1)).all()
+    assert ((chunk[..., 7] > -0.2) & (chunk[..., 7] < 1.2)).all()  # gripper command 0 closed .. 1 open
+    env.close()
