@@ -147,7 +147,7 @@ def test_bundled_checkpoints_fit_their_task_and_sample_in_range(name):
     again = policy.sample(ob, 4, generator=torch.Generator().manual_seed(0))
     assert chunk.shape == (4, 16, 8) and torch.isfinite(chunk).all()
     assert torch.equal(chunk, again)
-    limits = torch.as_tensor(robot.JOINT_LIMITS, dtype=chunk.dtype)
+    limits = torch.tensor(np.array(robot.JOINT_LIMITS), dtype=chunk.dtype)
     assert ((chunk[..., :7] >= limits[:, 0] - 0.1) & (chunk[..., :7] <= limits[:, 1] + 0.1)).all()
     assert ((chunk[..., 7] > -0.2) & (chunk[..., 7] < 1.2)).all()  # gripper command 0 closed .. 1 open
     env.close()
