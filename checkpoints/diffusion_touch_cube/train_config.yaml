@@ -18,23 +18,25 @@ policy:
   time_embed_dim: 64
   obs_hidden: 128
   cond_dim: 128
+  token_dim: 64
   num_train_steps: 100
-  num_inference_steps: 10
+  num_inference_steps: 20
   eta: 0.0
   flow_noise: 0.0
   clip_sample: 1.0
   flow_time_scale: 100.0
 train:
-  steps: 4000
+  steps: 6000
   batch_size: 128
-  lr: 0.001
+  lr: 0.003
   warmup_steps: 200
   final_lr_ratio: 0.05
   weight_decay: 1.0e-06
   grad_clip: 1.0
   ema: true
   ema_decay: 0.995
-  save_every: 500
+  save_every: 1000
   log_every: 25
   max_demos: null
   num_threads: 1
+  proprio_noise: 0.05

@@ -10,7 +10,7 @@ policy:
   cond_dim: 128
   token_dim: 64
   num_train_steps: 100
-  num_inference_steps: 10
+  num_inference_steps: 20
   eta: 0.0
   clip_sample: 1.0
 train:
