@@ -16,9 +16,9 @@ policy:
   kernel_size: 5
   n_groups: 8
   time_embed_dim: 64
-  position_channels: 0
   obs_hidden: 128
   cond_dim: 128
+  token_dim: 64
   num_train_steps: 100
   num_inference_steps: 10
   eta: 0.0
@@ -26,9 +26,9 @@ policy:
   clip_sample: 1.0
   flow_time_scale: 100.0
 train:
-  steps: 4000
+  steps: 10000
   batch_size: 128
-  lr: 0.001
+  lr: 0.003
   warmup_steps: 200
   final_lr_ratio: 0.05
   weight_decay: 1.0e-06
@@ -39,3 +39,4 @@ train:
   log_every: 25
   max_demos: null
   num_threads: 1
+  proprio_noise: 0.05
