@@ -1,8 +1,9 @@
 # The project's default for its own task world (sim/: the 7-DoF arm on the tabletop, touch_cube
 # and place_cube, diffusion policies trained on the scripted play data): `vls run` / `vls eval`
 # use it unless told otherwise (--set preset=calvin for the paper's Table 2 CALVIN column).
-# Tuned on touch_cube with the mock VLM (none / position, seeds 0-37) and measured on seeds 1000+
-# (issue 6 report: touch_cube 95-100% vs base 0-10%, diffusion and flow). Why each value differs
+# Tuned on touch_cube with the mock VLM (none / position, seeds 0-37; with the earlier, token-free
+# checkpoints, not re-tuned since) and measured on seeds 1000+
+# (README: touch_cube 84-100% vs base 18-34% with the current checkpoints). Why each value differs
 # from Table 2:
 # - Rewards here are negative squared distances in m^2 (about -0.1 .. -0.001) over FK positions
 #   of normalized joint targets, so the gradient per action element is ~1e-2: lambda_max = 100

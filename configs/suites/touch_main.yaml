@@ -1,6 +1,6 @@
 # issue 6, measured in the task world: base vs full VLS on touch_cube (seeds 1000+, disjoint
 # from the tuning seeds 0-37), tabletop steering preset, mock VLM; policy = checkpoints/diffusion_touch_cube
-# (sha256 e09eb8e8...).
+# (model.safetensors sha256 7a19e566...).
 name: touch_main
 tasks:
   - {task: touch_cube, instructions: ["touch the red cube"]}
