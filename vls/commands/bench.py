@@ -15,7 +15,6 @@ from pathlib import Path
 from typing import Any
 
 from vls.cli import add_common
-from vls.steering.presets import PRESETS
 
 logger = logging.getLogger(__name__)
 
@@ -92,8 +91,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, default=10, help="denoising steps (default 10)")
     parser.add_argument("--method", default="vls-no-mcmc",
                         help="steered method (default vls-no-mcmc; see vls.steering.methods)")
-    parser.add_argument("--preset", default="tabletop", choices=PRESETS,
-                        help="steering preset the steered side starts from (default tabletop)")
+    parser.add_argument("--preset", default="tabletop",  # names checked by load_preset (no torch here)
+                        help="steering preset the steered side starts from: tabletop (default), "
+                             "calvin, libero_pro or real_world")
     parser.add_argument("--repeats", type=int, default=10, help="timed chunks per side (default 10)")
     parser.add_argument("--warmup", type=int, default=2, help="untimed chunks first (default 2)")
     parser.add_argument("--threads", type=int, default=1,
