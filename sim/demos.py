@@ -35,7 +35,6 @@ from pathlib import Path
 import h5py
 import numpy as np
 
-from sim import robot
 from sim.expert import ExpertConfig, ScriptedExpert
 
 logger = logging.getLogger(__name__)
@@ -138,9 +137,9 @@ def record_demo(env, expert: ScriptedExpert, seed: int, targets: str | dict = "r
         actions.append(action)
         executed = action
         if action_noise > 0 and expert.in_transit:
+            # env.step clips to the joint limits and the expert's IK step clips its command
             executed = action.copy()
-            executed[:7] = np.clip(action[:7] + rng.normal(0.0, action_noise, 7),
-                                   robot.JOINT_LIMITS[:, 0], robot.JOINT_LIMITS[:, 1])
+            executed[:7] += rng.normal(0.0, action_noise, 7)
             expert.q_cmd = executed[:7].copy()
         obs = env.step(executed)
         expert.observe()
