@@ -24,7 +24,7 @@ from __future__ import annotations
 import logging
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -64,6 +64,12 @@ class ExpertConfig:
         dropped).
     retreat_height: rise after releasing.
     min_room: gap [m] between gripper and neighbours that counts as enough when picking the yaw.
+    grasp_yaw: how the TCP yaw over a cube is picked. "roomy": of the two face-aligned yaws the
+        one with room around the gripper (and, for a grasp, the finger axis along the carry
+        direction); "nearest": always the face-aligned yaw with the smallest wrist turn. The
+        roomy choice flips the wrist by 90 degrees with the neighbours and the chosen plate,
+        which an instruction-free policy cannot tell apart and so averages into a diagonal
+        grasp that misses; "nearest" gives play data one wrist mode.
     tolerance / fine_tolerance: reach tolerance of transit / precise phases (measured TCP).
     fast_speed / slow_speed: speed caps of transit / contact phases.
     gripper_steps: control steps to wait for the fingers to close or open.
@@ -81,6 +87,7 @@ class ExpertConfig:
     clearance: float = 0.04
     place_depth: float = 0.008
     min_room: float = 0.03
+    grasp_yaw: Literal["roomy", "nearest"] = "roomy"
     retreat_height: float = 0.10
     tolerance: float = 0.012
     fine_tolerance: float = 0.004
@@ -97,6 +104,8 @@ class ExpertConfig:
         for name in ("touch_depth", "clearance", "place_depth", "min_room"):
             if getattr(self, name) < 0:
                 raise ValueError(f"ExpertConfig.{name} must be >= 0, got {getattr(self, name)!r}")
+        if self.grasp_yaw not in ("roomy", "nearest"):
+            raise ValueError(f"ExpertConfig.grasp_yaw must be 'roomy' or 'nearest', got {self.grasp_yaw!r}")
         if not 0.0 <= self.grasp_open <= 1.0:
             raise ValueError(f"ExpertConfig.grasp_open must be in [0, 1], got {self.grasp_open}")
         if self.gripper_steps < 1 or self.phase_steps < 1 or self.touch_hold < 0:
@@ -201,10 +210,12 @@ class ScriptedExpert:
         than the palm's lowest point) keep ``min_room`` from the other objects (else the one with
         the most room); among those prefer the finger axis along ``carry_dir`` (a held cube
         can swing about the finger axis, so accelerating across it tilts the cube), then the
-        smaller wrist turn.
+        smaller wrist turn. With ``grasp_yaw="nearest"`` the smaller wrist turn alone decides.
         """
-        center = self.env.object_position(name)[:2]
         base = _wrap_half_pi(_yaw_of(self.env.object_rotation(name)))
+        if self.cfg.grasp_yaw == "nearest":
+            return base
+        center = self.env.object_position(name)[:2]
         others = self._others(name)
         best, best_room = base, -np.inf
         for yaw in (base, base + np.pi / 2 if base < 0 else base - np.pi / 2):

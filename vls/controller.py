@@ -128,6 +128,8 @@ class StageQuery:
     current_stage: 1..S; num_stages: S; chunk_index: chunks observed so far (0-based).
     reward, normalized_reward: the chunk's stage reward and ρ (None when unavailable).
     gripper_closed: gripper state after the trigger, None if unknown.
+    gripper_opening: the gripper value after the trigger as observed (0 closed .. 1 open), None
+        if unknown; a gripper closed on nothing reads near 0, one holding a cube stays ajar.
     queries_used: stage queries asked before this one.
     """
 
@@ -139,6 +141,7 @@ class StageQuery:
     reward: float | None
     normalized_reward: float | None
     gripper_closed: bool | None
+    gripper_opening: float | None
     queries_used: int
 
 
@@ -209,6 +212,7 @@ class StageController:
         self._base: float | None = None
         self._latch = False  # Schmitt output (high) / single-threshold side (above)
         self._gripper_closed: bool | None = None
+        self._gripper_opening: float | None = None
         self._progress: float | None = None
         self._chunks = 0
 
@@ -247,6 +251,7 @@ class StageController:
             if self._gripper_closed is not None and closed != self._gripper_closed:
                 triggers.append(("gripper", "gripper closed" if closed else "gripper opened"))
             self._gripper_closed = closed
+            self._gripper_opening = float(gripper)
         if reward is not None and not self.done:
             if self._base is None:
                 self._base = reward
@@ -296,7 +301,7 @@ class StageController:
                 trigger=trigger, reason=reason, current_stage=self.stage,
                 num_stages=self.num_stages, chunk_index=self._chunks, reward=reward,
                 normalized_reward=self._progress, gripper_closed=self._gripper_closed,
-                queries_used=self.queries_used,
+                gripper_opening=self._gripper_opening, queries_used=self.queries_used,
             )
             self.queries_used += 1
             try:

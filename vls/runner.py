@@ -275,7 +275,8 @@ def stage_request(instruction: str, stage_names: list[str], q, labels, annotated
     from rewards.vlm import StageRequest
 
     return StageRequest(instruction, stage_names, q.current_stage, q.trigger, q.normalized_reward,
-                        q.gripper_closed, labels=list(labels), initial_image=annotated, current_image=image)
+                        q.gripper_closed, q.gripper_opening, labels=list(labels),
+                        initial_image=annotated, current_image=image)
 
 
 def selected_trajectory(res, adapter) -> np.ndarray:

@@ -15,8 +15,10 @@ format (``num_stages``, ``stageN_guidance(keypoints, action_sequence)`` returnin
 Stage queries are answered from the request: ``reward_low`` -> reinforce the stage;
 ``reward_high`` on a grasp stage -> keep it with guidance off (the policy closes the gripper);
 ``reward_high`` elsewhere -> advance if a next stage exists, else guidance off;
-gripper closed on a grasp stage -> advance; gripper opened on the last (placing) stage -> done
-when its normalized reward is at least ``RELEASED_AT_TARGET`` (the object was let go over the
+gripper closed on a grasp stage -> advance, unless the measured finger opening is below
+``EMPTY_GRIP_OPENING`` (the fingers met each other, not the object: the grasp missed) -> stay on
+the stage and keep steering; gripper opened on the last (placing) stage -> done when its
+normalized reward is at least ``RELEASED_AT_TARGET`` (the object was let go over the
 destination), else back to stage 1 to grasp it again.
 """
 
@@ -34,6 +36,8 @@ from rewards.vlm.schema import RewardRequest, StageRequest
 HOVER_M = 0.10  # hover height above the release point during transport, metres
 CLEARANCE_M = 0.01  # released object's bottom above the destination's top, metres
 RELEASED_AT_TARGET = 0.8  # normalized last-stage reward at which a release counts as done
+# Closed fingers read ~0.48 around a 4 cm cube and ~0 around nothing (sim.robot.gripper_opening).
+EMPTY_GRIP_OPENING = 0.25
 
 _WEIGHTS = """\
     T = action_sequence.shape[1]
@@ -117,9 +121,13 @@ def decide_stage(request: StageRequest) -> tuple[int, bool, str, str]:
     s, n = request.current_stage, request.num_stages
     grasp = bool(_GRASP_WORDS.search(request.stages[s - 1]))
     has_next = s < n
+    missed = (grasp and bool(request.gripper_closed) and request.gripper_opening is not None
+              and request.gripper_opening < EMPTY_GRIP_OPENING)
     if request.trigger == "reward_low":
         return s, True, "reinforce", f"the reward of stage {s} dropped; steer toward its target again"
     if request.trigger == "reward_high":
+        if missed:
+            return s, True, "maintain", "the fingers are shut on nothing; keep steering to the object"
         if grasp and has_next:
             return s, False, "maintain", "the gripper is at the object; the policy finishes the grasp"
         if has_next:
@@ -128,6 +136,8 @@ def decide_stage(request: StageRequest) -> tuple[int, bool, str, str]:
     if request.gripper_closed is None:
         return s, True, "maintain", "the gripper changed state; keep the current stage"
     if request.gripper_closed:
+        if missed:
+            return s, True, "reinforce", "the fingers closed on nothing; the grasp missed, steer back to the object"
         if grasp and has_next:
             return s + 1, True, "advance", "the gripper closed on the object; carry it to the next target"
         return s, True, "maintain", "the gripper closed; keep the current stage"

@@ -108,6 +108,14 @@ def trigger_text(request: StageRequest) -> str:
     return "gripper closed" if request.gripper_closed else "gripper opened"
 
 
+def gripper_text(request: StageRequest) -> str:
+    """The gripper's state now, with the measured finger opening when known."""
+    state = {None: "unknown", True: "closed", False: "open"}[request.gripper_closed]
+    if request.gripper_opening is None:
+        return state
+    return f"{state}, finger opening {request.gripper_opening:.2f} (0 = fingers touching, 1 = wide open)"
+
+
 def render_stage_prompt(request: StageRequest, with_images: bool = True) -> str:
     """The stage-switch prompt for ``request``."""
     n_images = sum(im is not None for im in (request.initial_image, request.current_image)) if with_images else 0
@@ -128,6 +136,7 @@ def render_stage_prompt(request: StageRequest, with_images: bool = True) -> str:
         "current_stage": str(request.current_stage),
         "num_stages": str(request.num_stages),
         "normalized_reward": reward,
+        "gripper": gripper_text(request),
         "keypoint_info": keypoint_info,
         "image_note": image_note,
     }

@@ -106,6 +106,8 @@ class StageRequest:
         (fell below the lower one) or "gripper" (the gripper changed state).
     normalized_reward: current stage's normalized reward in [0, 1], or None.
     gripper_closed: the gripper state after the trigger (True closed), or None if unknown.
+    gripper_opening: the measured finger opening after the trigger in [0, 1] (0 shut .. 1 wide
+        open), or None: closed fingers that hold an object stay apart by its width.
     labels: (K,) keypoint object names for the prompt's keypoint list, or None.
     initial_image, current_image: (H, W, 3) uint8 images (the first annotated), or None.
     """
@@ -116,6 +118,7 @@ class StageRequest:
     trigger: Trigger
     normalized_reward: float | None = None
     gripper_closed: bool | None = None
+    gripper_opening: float | None = None
     labels: list[str] | None = None
     initial_image: np.ndarray | None = None
     current_image: np.ndarray | None = None
@@ -134,6 +137,11 @@ class StageRequest:
             self.normalized_reward = float(self.normalized_reward)
             if not np.isfinite(self.normalized_reward):
                 raise ValueError("StageRequest.normalized_reward must be finite or None")
+        if self.gripper_opening is not None:
+            self.gripper_opening = float(self.gripper_opening)
+            if not 0.0 <= self.gripper_opening <= 1.0:
+                raise ValueError(f"StageRequest.gripper_opening must lie in [0, 1] or be None, "
+                                 f"got {self.gripper_opening}")
         if self.labels is not None:
             self.labels = [str(label) for label in self.labels]
         self.initial_image = check_image(self.initial_image, "StageRequest.initial_image")

@@ -162,9 +162,9 @@ def test_unsupported_instructions_fail_clearly(text, says):
 
 
 def stage(trigger, current, stages=("Move the gripper to grasp the red cube", "Carry the red cube onto the plate"),
-          closed=None, reward=0.5):
+          closed=None, reward=0.5, opening=None):
     return StageRequest("put the red cube on the green plate", list(stages), current, trigger, reward,
-                        gripper_closed=closed)
+                        gripper_closed=closed, gripper_opening=opening)
 
 
 @pytest.mark.parametrize("req, expected", [
@@ -172,6 +172,10 @@ def stage(trigger, current, stages=("Move the gripper to grasp the red cube", "C
     (stage("reward_low", 2, reward=0.1), ("reinforce", 2, True, False)),
     (stage("reward_high", 1, reward=0.9), ("maintain", 1, False, False)),  # policy finishes the grasp
     (stage("gripper", 1, closed=True), ("advance", 2, True, False)),
+    (stage("gripper", 1, closed=True, opening=0.48), ("advance", 2, True, False)),  # holds the cube
+    (stage("gripper", 1, closed=True, opening=0.02), ("reinforce", 1, True, False)),  # closed on nothing
+    (stage("reward_high", 1, closed=True, opening=0.02, reward=0.9), ("maintain", 1, True, False)),
+    (stage("reward_high", 1, closed=False, opening=1.0, reward=0.9), ("maintain", 1, False, False)),
     (stage("gripper", 1, closed=False), ("maintain", 1, True, False)),
     (stage("gripper", 2, closed=False, reward=0.9), ("maintain", 2, False, True)),  # released on the plate: done
     (stage("gripper", 2, closed=False, reward=0.3), ("reinforce", 1, True, False)),  # dropped early: regrasp

@@ -172,15 +172,19 @@ def test_reward_prompt_holds_the_query_facts_and_no_placeholders():
 
 def test_stage_prompt_trigger_words_and_images():
     req = StageRequest("put the red cube on the plate", ["grasp the red cube", "place it"], 1,
-                       "gripper", 0.4, gripper_closed=True, labels=LABELS,
+                       "gripper", 0.4, gripper_closed=True, gripper_opening=0.02, labels=LABELS,
                        initial_image=np.zeros((8, 8, 3), np.uint8), current_image=np.zeros((8, 8, 3), np.uint8))
     text = render_stage_prompt(req)
     assert "Trigger: gripper closed" in text
     assert "- Stage 1: grasp the red cube" in text and "- Stage 2: place it" in text
     assert "stage 1 of 2" in text and "0.40" in text and "Two images follow" in text
+    assert "Gripper: closed, finger opening 0.02" in text
     req_low = StageRequest("x", ["a"], 1, "reward_low", 0.1)
     text = render_stage_prompt(req_low)
     assert "reward fell below the lower threshold (normalized reward 0.10)" in text
+    assert "Gripper: unknown" in text
+    with pytest.raises(ValueError, match="gripper_opening must lie in"):
+        StageRequest("x", ["a"], 1, "gripper", gripper_closed=True, gripper_opening=1.5)
     assert "No images are attached" in text and "(not given)" in text
 
 

@@ -58,3 +58,19 @@ def test_phase_budget_failure_is_reported():
 def test_bad_expert_config():
     with pytest.raises(ValueError, match="grasp_open"):
         ExpertConfig(grasp_open=1.5)
+
+
+def test_nearest_grasp_yaw_gives_one_wrist_mode():
+    """"roomy" turns the wrist by ~90 degrees on some scenes; "nearest" never does, and still places."""
+    env = make_env("place_cube", seed=0)
+    roomy, nearest = ScriptedExpert(env), ScriptedExpert(env, ExpertConfig(grasp_yaw="nearest"))
+    flipped = 0
+    for seed in range(6):
+        _run(env, roomy, seed, "random")
+        flipped += abs(roomy.yaw) > np.pi / 4
+        _run(env, nearest, seed, "random")
+        assert env.success(), (seed, env.outcome(), nearest.phase)
+        assert abs(nearest.yaw) <= 0.25 + 1e-9  # the cube's own yaw range (sim.scene)
+    assert flipped >= 1
+    with pytest.raises(ValueError, match="grasp_yaw"):
+        ExpertConfig(grasp_yaw="diagonal")

@@ -121,6 +121,7 @@ def test_gripper_events_trigger_and_guidance_off_gives_zero_lambda():
     assert not rec.queries
     ctrl.observe(reward_at(0.3), gripper=0.1)  # closed
     assert rec.queries[-1].trigger == "gripper" and rec.queries[-1].gripper_closed
+    assert rec.queries[-1].gripper_opening == pytest.approx(0.1)  # the measured value, for the VLM
     assert ctrl.stage == 2 and ctrl.lam == 0.0
     ctrl.observe(-0.3, gripper=1.0)            # opened: maintain, guidance back on
     assert rec.queries[-1].reason == "gripper opened" and ctrl.stage == 2 and ctrl.lam > 0
