@@ -26,7 +26,7 @@ policy:
   clip_sample: 1.0
   flow_time_scale: 100.0
 train:
-  steps: 10000
+  steps: 12000
   batch_size: 128
   lr: 0.003
   warmup_steps: 200

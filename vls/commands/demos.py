@@ -22,11 +22,13 @@ target cube (and plate) is drawn uniformly per demo, so the data is multimodal p
 --targets "red cube" fixes it. Only successful demos are written to the HDF5 file. Expert
 options can be changed with --set, e.g. --set expert.fast_speed=0.15; --set action_noise=0.01
 perturbs the executed joint targets in free-space phases by 0.01 rad (DART), so the data also
-shows the expert recovering from small errors (the bundled place_cube policies use it).
+shows the expert recovering from small errors; --set expert.grasp_yaw=nearest grasps every cube
+with the smallest face-aligned wrist turn (one wrist mode). The bundled place_cube policies use
+both.
 
 example:
-  nice vls demos --task touch_cube --episodes 300 --seed 0 --out data/touch_cube
-  nice vls demos --task place_cube --episodes 400 --seed 20000 --set action_noise=0.01 --out data/place_cube
+  nice vls demos --task touch_cube --episodes 500 --seed 0 --out data/touch_cube
+  nice vls demos --task place_cube --episodes 400 --seed 20000 --set action_noise=0.01 --set expert.grasp_yaw=nearest --out data/place_cube
   vls demos --task place_cube --perturbation swap --episodes 20 --seed 5 --out outputs/demos
 """
 
