@@ -211,8 +211,7 @@ class StageController:
         self.trace: list[dict] = []
         self._base: float | None = None
         self._latch = False  # Schmitt output (high) / single-threshold side (above)
-        self._gripper_closed: bool | None = None
-        self._gripper_opening: float | None = None
+        self._gripper_opening: float | None = None  # last observed gripper value
         self._progress: float | None = None
         self._chunks = 0
 
@@ -237,6 +236,13 @@ class StageController:
         rho = 0.0 if self._progress is None else self._progress
         return adaptive_lambda(rho, self.lambda_max, self.cfg.slope, self.cfg.offset)
 
+    @property
+    def _gripper_closed(self) -> bool | None:
+        """The last observed gripper value below ``gripper_threshold``; None before any."""
+        if self._gripper_opening is None:
+            return None
+        return self._gripper_opening < self.cfg.gripper_threshold
+
     # -- feedback after a chunk -----------------------------------------------------------------
     def observe(self, reward: float | None, gripper: float | None = None) -> StageDecision | None:
         """Report the executed chunk's stage reward (None/NaN if unavailable) and gripper value.
@@ -247,11 +253,11 @@ class StageController:
         reward = None if reward is None or not math.isfinite(float(reward)) else float(reward)
         triggers: list[tuple[str, str]] = []
         if gripper is not None and self.cfg.gripper_trigger:
-            closed = float(gripper) < self.cfg.gripper_threshold
-            if self._gripper_closed is not None and closed != self._gripper_closed:
-                triggers.append(("gripper", "gripper closed" if closed else "gripper opened"))
-            self._gripper_closed = closed
+            was_closed = self._gripper_closed
             self._gripper_opening = float(gripper)
+            closed = self._gripper_closed
+            if was_closed is not None and closed != was_closed:
+                triggers.append(("gripper", "gripper closed" if closed else "gripper opened"))
         if reward is not None and not self.done:
             if self._base is None:
                 self._base = reward

@@ -183,9 +183,9 @@ def test_stage_prompt_trigger_words_and_images():
     text = render_stage_prompt(req_low)
     assert "reward fell below the lower threshold (normalized reward 0.10)" in text
     assert "Gripper: unknown" in text
+    assert "No images are attached" in text and "(not given)" in text
     with pytest.raises(ValueError, match="gripper_opening must lie in"):
         StageRequest("x", ["a"], 1, "gripper", gripper_closed=True, gripper_opening=1.5)
-    assert "No images are attached" in text and "(not given)" in text
 
 
 def test_render_template_is_strict_and_never_evaluates():
