@@ -68,6 +68,10 @@ class ControllerConfig:
     gripper_trigger: treat gripper open/close changes as triggers.
     gripper_threshold: gripper value at or above which it counts as open (observation opening
         0 closed .. 1 open, or the commanded 1 open / 0 closed).
+    held_opening: observed opening at or above which a closed gripper holds an object (fingers
+        closed on nothing read ~0, around a 4 cm cube ~0.48); see ``keep_closed``.
+    release_progress: normalized stage reward at or above which a held object may be let go
+        (``keep_closed`` turns off); the mock VLM counts a release from there as placed.
     max_vlm_queries: stage queries per episode (the paper: 10).
     fallback: what decides a trigger when the VLM cannot be asked: "eq9" (see module docstring)
         or "maintain" (nothing changes).
@@ -82,6 +86,8 @@ class ControllerConfig:
     single_threshold: float | None = None
     gripper_trigger: bool = True
     gripper_threshold: float = 0.5
+    held_opening: float = 0.25
+    release_progress: float = 0.8
     max_vlm_queries: int = 10
     fallback: Literal["eq9", "maintain"] = "eq9"
 
@@ -97,6 +103,12 @@ class ControllerConfig:
         if self.single_threshold is not None and not 0.0 <= self.single_threshold <= 1.0:
             raise ValueError(
                 f"controller.single_threshold must be in [0, 1], got {self.single_threshold}")
+        if not 0.0 <= self.held_opening <= self.gripper_threshold:
+            raise ValueError(f"controller.held_opening must be in [0, gripper_threshold="
+                             f"{self.gripper_threshold}], got {self.held_opening}")
+        if not 0.0 <= self.release_progress <= 1.0:
+            raise ValueError(
+                f"controller.release_progress must be in [0, 1], got {self.release_progress}")
         if self.max_vlm_queries < 0:
             raise ValueError(
                 f"controller.max_vlm_queries must be >= 0, got {self.max_vlm_queries}")
@@ -237,6 +249,17 @@ class StageController:
         return adaptive_lambda(rho, self.lambda_max, self.cfg.slope, self.cfg.offset)
 
     @property
+    def keep_closed(self) -> bool:
+        """Whether the next chunk should keep the gripper closed (``vls.steering.grasp_hold``):
+        a stage is active, the last observed gripper is closed around an object (opening in
+        ``[held_opening, gripper_threshold)``) and the stage's progress is below
+        ``release_progress`` (or unknown, right after a switch)."""
+        opening, rho = self._gripper_opening, self._progress
+        return (not self.done and opening is not None
+                and self.cfg.held_opening <= opening < self.cfg.gripper_threshold
+                and (rho is None or rho < self.cfg.release_progress))
+
+    @property
     def _gripper_closed(self) -> bool | None:
         """The last observed gripper value below ``gripper_threshold``; None before any."""
         if self._gripper_opening is None:
@@ -252,11 +275,11 @@ class StageController:
         lam_used, stage_before = self.lam, self.stage
         reward = None if reward is None or not math.isfinite(float(reward)) else float(reward)
         triggers: list[tuple[str, str]] = []
-        if gripper is not None and self.cfg.gripper_trigger:
+        if gripper is not None:
             was_closed = self._gripper_closed
             self._gripper_opening = float(gripper)
             closed = self._gripper_closed
-            if was_closed is not None and closed != was_closed:
+            if self.cfg.gripper_trigger and was_closed is not None and closed != was_closed:
                 triggers.append(("gripper", "gripper closed" if closed else "gripper opened"))
         if reward is not None and not self.done:
             if self._base is None:

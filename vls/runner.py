@@ -248,26 +248,36 @@ def uses_rewards(steering: SteeringConfig) -> bool:
 
 
 def sample_chunk(policy, adapter, program, kp_t, obs: dict, stage: int, lam: float, steer_cfg: SteeringConfig,
-                 seed: int, device: str):
+                 seed: int, device: str, hold: float = 0.0):
     """One chunk from observation ``obs``: steered by ``program``'s stage ``stage`` reward when a
     program is given, else the frozen policy alone. Returns (SteeringResult, milliseconds).
 
+    hold: weight of the grasp-hold reward added to the stage reward (``grasp_hold_weight``).
     The generator is seeded with ``seed`` on ``device``: the same inputs give the same chunk.
     """
     import torch
 
     from vls.steering import steer
+    from vls.steering.grasp_hold import grasp_hold_reward
 
-    reward_fn = None
+    reward_fn = action_reward = None
     if program is not None:
         def reward_fn(traj):
             return program.reward(stage, kp_t, traj)
+        if hold > 0:
+            action_reward = grasp_hold_reward(hold)
     gen = torch.Generator(device=device).manual_seed(int(seed))
     t0 = time.perf_counter()
     cond = policy.encode(obs)
     res = steer(policy, cond, reward_fn, adapter if program is not None else None, steer_cfg,
-                lam=lam, generator=gen)
+                lam=lam, generator=gen, action_reward=action_reward)
     return res, 1000.0 * (time.perf_counter() - t0)
+
+
+def grasp_hold_weight(steer_cfg: SteeringConfig, controller) -> float:
+    """Grasp-hold weight for the next chunk: ``steering.grasp_hold`` while the controller wants
+    the gripper kept closed (``StageController.keep_closed``), else 0 (also without a controller)."""
+    return steer_cfg.grasp_hold if controller is not None and controller.keep_closed else 0.0
 
 
 def stage_request(instruction: str, stage_names: list[str], q, labels, annotated, image):
@@ -404,8 +414,9 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
         lam = controller.lam if controller else 0.0
         score_stage = stage or (program.num_stages if steered else 0)
         seed_c = chunk_seed(seed, chunk_i)
+        hold = grasp_hold_weight(steer_cfg, controller)
         res, ms = sample_chunk(policy, adapter, program, kp_t, obs, score_stage, lam,
-                               steer_cfg if steered else base_cfg, seed_c, device)
+                               steer_cfg if steered else base_cfg, seed_c, device, hold)
         chunk_ms.append(ms)
         chunk = _np(res.chunk).astype(np.float64)
         traj = selected_trajectory(res, adapter)
@@ -413,7 +424,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
             stages_seen.append(stage)
         rec.add_chunk({
             "index": chunk_i, "step": step, "seed": seed_c, "stage": stage, "score_stage": score_stage,
-            "lam": float(lam), "steered": steered, "obs": {k: np.asarray(v) for k, v in obs.items()},
+            "lam": float(lam), "grasp_hold": hold, "steered": steered, "obs": {k: np.asarray(v) for k, v in obs.items()},
             "chunk": chunk, "particles": _np(res.particles), "best_index": int(res.best_index),
             "rewards": _np(res.rewards), "weights": _np(res.weights),
             "traj": None if res.traj is None else _np(res.traj), "selected_traj": traj,

@@ -21,6 +21,10 @@
 # - guidance_x0_clip stays off: 0.1 (diffusion) gives demonstration-like joint speeds (<= 0.09
 #   rad per step instead of ~0.19) and guards the last low-noise steps against overshoot, at
 #   ~50% longer touch episodes under `position`; 0.05 is too slow for flow policies (M = 1).
+# - grasp_hold 0.05 m^2 (not in Table 2; vls/steering/grasp_hold.py): while the fingers hold an
+#   object and the stage's normalized reward is below controller.release_progress (0.8), a chunk
+#   that opens the gripper fully costs as much as a 22 cm miss, so the steered place policy
+#   does not drop the cube on the way to the plate.
 steering:
   batch_size: 20          # sample batch size B (Table 2)
   num_steps: 10           # DDIM steps (Table 2: 100; 10 keeps a chunk ~0.5 s on one CPU core)
@@ -32,6 +36,7 @@ steering:
   fk_tau: 0.003           # FK temperature, m^2 (the paper: 1)
   clip_x0: 1.5            # bound on x0 estimates, normalized units (data range = 1)
   clip_output: 1.5        # bound on the returned chunk, normalized units
+  grasp_hold: 0.05        # keep a held object held until the stage's goal, m^2 (0 = off; see below)
 controller:
   slope: 25.0             # sigmoid adaptive slope   (Eq. 8, see vls/controller.py; Table 2)
   offset: 0.9             # sigmoid adaptive offset  (Table 2: 0.8)

@@ -172,3 +172,14 @@ def test_ray_and_local_agree(tmp_path):
     ray_out = run_suite(suite, tmp_path / "ray", RayBackend(2), episode_fn=fake_episode, progress=False)
     assert _strip(local["results"]) == _strip(ray_out["results"])
     assert local["rows"] == ray_out["rows"]
+
+
+@pytest.mark.parametrize("path", sorted((Path(__file__).parents[2] / "configs" / "suites").glob("*.yaml")),
+                         ids=lambda p: p.name)
+def test_bundled_suites_load_and_name_registered_methods(path):
+    from sim import TASKS
+    from vls.steering import METHODS
+
+    suite = load_suite(path)
+    assert set(suite.methods) <= set(METHODS), path.name
+    assert {t.task for t in suite.tasks} <= set(TASKS), path.name

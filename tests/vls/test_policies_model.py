@@ -157,3 +157,15 @@ def test_config_validation_says_what_is_wrong():
         PolicyConfig(horizon=10, down_dims=[32, 64, 128])
     with pytest.raises(ValueError, match="kind"):
         PolicyConfig(kind="gan")
+    with pytest.raises(ValueError, match="activation"):
+        PolicyConfig(activation="relu")
+
+
+def test_activation_option_swaps_every_activation_and_keeps_the_weights_layout():
+    mish, silu = tiny(), tiny(activation="silu")
+    kinds = lambda p: {type(m) for m in p.modules()} & {torch.nn.Mish, torch.nn.SiLU}  # noqa: E731
+    assert kinds(mish) == {torch.nn.Mish} and kinds(silu) == {torch.nn.SiLU}
+    silu.load_state_dict(mish.state_dict())  # same parameters: only the nonlinearity differs
+    obs, g = make_obs(), lambda: torch.Generator().manual_seed(0)
+    a, b = mish.sample(obs, 2, generator=g()), silu.sample(obs, 2, generator=g())
+    assert a.shape == b.shape and not torch.allclose(a, b)

@@ -47,9 +47,10 @@ def test_tiny_model_loss_falls(kind, demos, tmp_path):
     assert last < 0.6 * first, f"loss did not fall enough: {first:.3f} -> {last:.3f}"
     assert (tmp_path / kind / "training_curve.png").stat().st_size > 1000
     prov = (tmp_path / kind / "provenance.json").read_text()
-    assert '"data_sha256"' in prov and '"training_steps": 200' in prov
+    assert '"data_sha256"' in prov and '"training_steps": 200' in prov and '"cpu_time_s"' in prov
     policy = load_policy(tmp_path / kind)
     assert policy.kind == kind and result.steps == 200
+    assert result.cpu_time_s > 0 and result.wall_time_s > 0
 
 
 def test_resume_matches_an_uninterrupted_run(demos, tmp_path):

@@ -7,7 +7,7 @@ from vls.controller import ControllerConfig
 from vls.steering import METHODS, SteeringConfig, load_preset, resolve_method
 
 DESIGN_NAMES = {"base", "vls", "vls-no-grad", "vls-no-fk", "vls-no-rbf", "vls-no-mcmc",
-                "vls-fixed-lambda", "vls-single-threshold", "best-of-n", "itps"}
+                "vls-fixed-lambda", "vls-single-threshold", "vls-no-hold", "best-of-n", "itps"}
 
 
 def test_every_design_method_is_registered_and_unknown_names_list_them():
@@ -33,6 +33,14 @@ def test_each_ablation_removes_exactly_one_component():
         diff_s = {k: v for k, v in to_dict(ns).items() if to_dict(s)[k] != v}
         diff_c = {k: v for k, v in to_dict(nc).items() if to_dict(c)[k] != v}
         assert (diff_s, diff_c) == (ds, dc), name
+
+
+def test_no_hold_removes_only_the_grasp_hold_of_the_tabletop_preset():
+    s, c = load_preset("tabletop")
+    assert s.grasp_hold > 0
+    ns, nc = resolve_method("vls-no-hold", s, c)
+    diff = {k: v for k, v in to_dict(ns).items() if to_dict(s)[k] != v}
+    assert diff == {"grasp_hold": 0.0} and nc == c
 
 
 def test_baselines():

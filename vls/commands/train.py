@@ -85,7 +85,11 @@ def run(args: argparse.Namespace) -> int:
         ("policy", args.policy), ("data", args.data), ("out", str(result.out_dir)),
         ("steps", str(result.steps)), ("resumed from", str(result.resumed_from)),
         ("final loss", f"{result.final_loss:.5f}"), ("wall time", f"{result.wall_time_s / 60:.1f} min"),
+        ("CPU time", f"{result.cpu_time_s / 60:.1f} min (all threads)"),
     ]
+    if result.cpu_steal_share is not None:
+        rows.append(("CPU steal", f"{100 * result.cpu_steal_share:.0f}% of the machine's CPU time "
+                                  "went to other guests (this session)"))
     width = max(len(k) for k, _ in rows)
     print("\n".join(f"{k:<{width}}  {v}" for k, v in rows))
     return 0

@@ -24,6 +24,8 @@ class PolicyConfig:
     qpos_dim, gripper_dim, ee_dim: proprioception sizes; max_objects, object_dim: object slots.
     num_kinds: object categories in the slot's last column (0 cube, 1 plate, 2 other).
     down_dims, kernel_size, n_groups, time_embed_dim: temporal U-Net (``vls.policies.unet``).
+    activation: "mish" (Diffusion Policy's choice) or "silu" (same role, cheaper on CPU), in the
+    U-Net and the observation encoder.
     obs_hidden, cond_dim: observation encoder width and size of its global output.
     token_dim: per-object tokens the U-Net's bottleneck attends to (0 = global vector only).
     num_train_steps: K of the DDPM schedule (diffusion only).
@@ -48,6 +50,7 @@ class PolicyConfig:
     kernel_size: int = 5
     n_groups: int = 8
     time_embed_dim: int = 64
+    activation: Literal["mish", "silu"] = "mish"
     obs_hidden: int = 128
     cond_dim: int = 128
     token_dim: int = 64
@@ -85,6 +88,8 @@ class PolicyConfig:
             raise ValueError(f"down_dims {bad} are not divisible by n_groups={self.n_groups}")
         if self.kernel_size % 2 == 0:
             raise ValueError(f"kernel_size must be odd, got {self.kernel_size}")
+        if self.activation not in ("mish", "silu"):
+            raise ValueError(f"activation must be 'mish' or 'silu', got {self.activation!r}")
         if self.token_dim < 0:
             raise ValueError(f"token_dim must be >= 0, got {self.token_dim}")
         if self.time_embed_dim % 2:

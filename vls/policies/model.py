@@ -44,11 +44,11 @@ class ChunkPolicy(nn.Module):
         self.normalizer = Normalizer(cfg)
         self.obs_encoder = ObsEncoder(
             cfg.proprio_dim, cfg.num_kinds, cfg.obs_hidden, cfg.cond_dim, max_slots=cfg.max_objects,
-            token_dim=cfg.token_dim,
+            token_dim=cfg.token_dim, activation=cfg.activation,
         )
         self.net = TemporalUNet(
             cfg.action_dim, cfg.cond_dim, tuple(cfg.down_dims), cfg.kernel_size, cfg.n_groups,
-            cfg.time_embed_dim, cfg.token_dim,
+            cfg.time_embed_dim, cfg.token_dim, cfg.activation,
         )
 
     @property

@@ -25,6 +25,8 @@ from __future__ import annotations
 import torch
 from torch import Tensor, nn
 
+from vls.policies.unet import activation_layer
+
 
 class _Empty(nn.Module):
     def forward(self, x: Tensor) -> Tensor:
@@ -40,31 +42,33 @@ class ObsEncoder(nn.Module):
     hidden: width of the slot and proprio MLPs and of the attention layer.
     max_slots: S; slot_features: learned features per slot in the ordered summary.
     token_dim: size of the per-slot tokens returned for the denoiser's cross-attention.
+    activation: "mish" or "silu" (``vls.policies.unet.ACTIVATIONS``).
     """
 
     def __init__(
         self, proprio_dim: int = 11, num_kinds: int = 3, hidden: int = 128, out_dim: int = 128,
         num_heads: int = 4, max_slots: int = 6, slot_features: int = 16, token_dim: int = 0,
+        activation: str = "mish",
     ) -> None:
         super().__init__()
         if hidden % num_heads:
             raise ValueError(f"hidden={hidden} must be divisible by num_heads={num_heads}")
         self.num_kinds = num_kinds
         self.proprio = nn.Sequential(
-            nn.Linear(proprio_dim, hidden), nn.Mish(), nn.Linear(hidden, hidden),
+            nn.Linear(proprio_dim, hidden), activation_layer(activation), nn.Linear(hidden, hidden),
         )
         self.slot = nn.Sequential(
-            nn.Linear(6 + num_kinds + hidden, hidden), nn.Mish(), nn.Linear(hidden, hidden),
+            nn.Linear(6 + num_kinds + hidden, hidden), activation_layer(activation), nn.Linear(hidden, hidden),
         )
         self.attn = nn.MultiheadAttention(hidden, num_heads, batch_first=True)
         self.attn_norm = nn.LayerNorm(hidden)
-        self.slot_mlp = nn.Sequential(nn.Linear(hidden, hidden), nn.Mish(), nn.Linear(hidden, hidden))
+        self.slot_mlp = nn.Sequential(nn.Linear(hidden, hidden), activation_layer(activation), nn.Linear(hidden, hidden))
         self.slot_out = nn.Linear(hidden, slot_features)
         self.max_slots = max_slots
         self.token = nn.Linear(6 + hidden, token_dim) if token_dim else _Empty()
         ordered = max_slots * (6 + slot_features)
         self.out = nn.Sequential(
-            nn.Linear(3 * hidden + ordered, out_dim), nn.Mish(), nn.Linear(out_dim, out_dim),
+            nn.Linear(3 * hidden + ordered, out_dim), activation_layer(activation), nn.Linear(out_dim, out_dim),
         )
 
     def forward(

@@ -27,6 +27,7 @@ import numpy as np
 import torch
 
 from vls.config import save_config, to_dict
+from vls.cpu_clock import CpuClock
 from vls.policies.checkpoint import git_commit, save_checkpoint
 from vls.policies.config import PolicyConfig
 from vls.policies.dataset import file_sha256, load_windows
@@ -108,6 +109,8 @@ class TrainResult:
     final_loss: float
     wall_time_s: float
     resumed_from: int
+    cpu_time_s: float
+    cpu_steal_share: float | None
 
 
 def lr_at(step: int, cfg: TrainConfig) -> float:
@@ -243,7 +246,7 @@ def _train(cfg: TrainRunConfig, data, out: Path, *, seed, device, resume, progre
     perturb = ProprioNoise(tc.proprio_noise, device) if tc.proprio_noise > 0 else None
     history_steps: list[int] = []
     history_loss: list[float] = []
-    start, prior_wall = 0, 0.0
+    start, prior_wall, prior_cpu = 0, 0.0, 0.0
 
     state_file = out / STATE_FILE
     if resume and state_file.exists():
@@ -262,18 +265,22 @@ def _train(cfg: TrainRunConfig, data, out: Path, *, seed, device, resume, progre
         history_loss = [float(v) for v in state["history_loss"].tolist()]
         start = int(state["step"])
         prior_wall = float(state.get("wall_time_s", 0.0))
+        prior_cpu = float(state.get("cpu_time_s", 0.0))
         logger.info("resuming %s from step %d", out, start)
     resumed_from = start
     if start >= tc.steps:
         logger.info("%s already trained for %d >= %d steps; nothing to do", out, start, tc.steps)
 
-    def save(step: int, wall: float) -> None:
+    def save(step: int) -> None:
+        span = clock.elapsed()
+        wall, cpu = prior_wall + span.wall_s, prior_cpu + span.cpu_s
         final_loss = history_loss[-1] if history_loss else float("nan")
         provenance = {
             "data": str(data), "data_sha256": data_hash, "data_attrs": windows.attrs,
             "num_demos": windows.num_demos, "num_windows": len(windows),
             "config": to_dict(cfg), "seed": seed, "git_commit": git_commit(),
             "training_steps": step, "final_loss": final_loss, "wall_time_s": round(wall, 1),
+            "cpu_time_s": round(cpu, 1), "cpu_steal_share_since_resume": span.steal_share,
             "ema": tc.ema, "torch": torch.__version__, "python": platform.python_version(),
             "created": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
             "num_parameters": sum(p.numel() for p in policy.parameters()),
@@ -282,7 +289,7 @@ def _train(cfg: TrainRunConfig, data, out: Path, *, seed, device, resume, progre
         state = {
             "step": step, "model": policy.state_dict(), "optimizer": optimizer.state_dict(),
             "generator": generator.get_state(), "config": _config_signature(cfg),
-            "data_sha256": data_hash, "wall_time_s": wall,
+            "data_sha256": data_hash, "wall_time_s": wall, "cpu_time_s": cpu,
             "history_steps": torch.tensor(history_steps, dtype=torch.long),
             "history_loss": torch.tensor(history_loss, dtype=torch.float64),
         }
@@ -298,7 +305,7 @@ def _train(cfg: TrainRunConfig, data, out: Path, *, seed, device, resume, progre
                        f"{cfg.policy.kind} on {Path(data).parent.name}/{Path(data).name} (seed {seed})")
 
     policy.train()
-    t0 = time.perf_counter()
+    clock = CpuClock()
     N = len(windows)
     running, count = 0.0, 0
     loss_value = float("nan")
@@ -329,13 +336,14 @@ def _train(cfg: TrainRunConfig, data, out: Path, *, seed, device, resume, progre
         if progress is not None:
             progress(step + 1, loss_value)
         if (step + 1) % tc.save_every == 0 or step + 1 == tc.steps:
-            save(step + 1, prior_wall + time.perf_counter() - t0)
-    wall = prior_wall + time.perf_counter() - t0
+            save(step + 1)
     if start >= tc.steps and not (out / "model.safetensors").exists():
-        save(start, wall)
+        save(start)
+    span = clock.elapsed()
     policy.eval()
     final = history_loss[-1] if history_loss else loss_value
-    return TrainResult(out, max(start, tc.steps), final, wall, resumed_from)
+    return TrainResult(out, max(start, tc.steps), final, prior_wall + span.wall_s, resumed_from,
+                       prior_cpu + span.cpu_s, span.steal_share)
 
 
 def _config_signature(cfg: TrainRunConfig) -> str:

@@ -2,13 +2,17 @@
 
 The network maps a noisy chunk ``x (B, T, D)``, a scalar denoising time per sample and a
 conditioning vector to an output of the same shape as ``x`` (ε for diffusion, velocity for flow).
-Every residual block is two ``Conv1d -> GroupNorm -> Mish`` layers along the time axis, with
+Every residual block is two ``Conv1d -> GroupNorm -> activation`` layers along the time axis, with
 FiLM modulation (per-channel scale and shift) computed from the conditioning vector
 concatenated with a sinusoidal embedding of the denoising time.
 
 With ``token_dim > 0`` the bottleneck features also cross-attend to per-object tokens from the
 observation encoder (``SlotCrossAttention``): the noisy chunk can be compared with every object,
 which is what lets a policy trained on play data commit to one object per chunk.
+
+The activation is Mish (as in Diffusion Policy) or SiLU (``activation="silu"``): the same
+shape of curve, and on these CPUs SiLU's kernel is ~4x faster, which makes a training step
+~15% cheaper.
 
 The temporal length is halved after every level but the last, so ``T`` must be divisible by
 ``2 ** (len(down_dims) - 1)`` (T = 16 with three levels: 16 -> 8 -> 4).
@@ -20,6 +24,15 @@ import math
 
 import torch
 from torch import Tensor, nn
+
+ACTIVATIONS = {"mish": nn.Mish, "silu": nn.SiLU}
+
+
+def activation_layer(name: str) -> nn.Module:
+    """A fresh activation module by name (a key of ``ACTIVATIONS``)."""
+    if name not in ACTIVATIONS:
+        raise ValueError(f"activation must be one of {sorted(ACTIVATIONS)}, got {name!r}")
+    return ACTIVATIONS[name]()
 
 
 class SinusoidalEmbedding(nn.Module):
@@ -38,25 +51,26 @@ class SinusoidalEmbedding(nn.Module):
         return torch.cat([angles.sin(), angles.cos()], dim=-1)
 
 
-class ConvNormMish(nn.Sequential):
-    """``(B, C_in, T) -> (B, C_out, T)``: same-length Conv1d, GroupNorm, Mish."""
+class ConvNormAct(nn.Sequential):
+    """``(B, C_in, T) -> (B, C_out, T)``: same-length Conv1d, GroupNorm, activation."""
 
-    def __init__(self, c_in: int, c_out: int, kernel_size: int, n_groups: int) -> None:
+    def __init__(self, c_in: int, c_out: int, kernel_size: int, n_groups: int, activation: str) -> None:
         super().__init__(
             nn.Conv1d(c_in, c_out, kernel_size, padding=kernel_size // 2),
             nn.GroupNorm(n_groups, c_out),
-            nn.Mish(),
+            activation_layer(activation),
         )
 
 
 class FiLMResidualBlock(nn.Module):
     """Residual block ``(B, C_in, T), cond (B, E) -> (B, C_out, T)`` with FiLM after conv 1."""
 
-    def __init__(self, c_in: int, c_out: int, cond_dim: int, kernel_size: int, n_groups: int):
+    def __init__(self, c_in: int, c_out: int, cond_dim: int, kernel_size: int, n_groups: int,
+                 activation: str):
         super().__init__()
-        self.conv1 = ConvNormMish(c_in, c_out, kernel_size, n_groups)
-        self.conv2 = ConvNormMish(c_out, c_out, kernel_size, n_groups)
-        self.film = nn.Sequential(nn.Mish(), nn.Linear(cond_dim, 2 * c_out))
+        self.conv1 = ConvNormAct(c_in, c_out, kernel_size, n_groups, activation)
+        self.conv2 = ConvNormAct(c_out, c_out, kernel_size, n_groups, activation)
+        self.film = nn.Sequential(activation_layer(activation), nn.Linear(cond_dim, 2 * c_out))
         self.skip = nn.Conv1d(c_in, c_out, 1) if c_in != c_out else nn.Identity()
 
     def forward(self, x: Tensor, cond: Tensor) -> Tensor:
@@ -96,11 +110,13 @@ class TemporalUNet(nn.Module):
     down_dims: channels per level; the last level is the bottleneck.
     time_embed_dim: size of the sinusoidal time features (then an MLP of 4x that width).
     token_dim: size of object tokens for cross-attention at the bottleneck (0 = none).
+    activation: "mish" or "silu" (``ACTIVATIONS``).
     """
 
     def __init__(
         self, action_dim: int, cond_dim: int, down_dims: tuple[int, ...] = (64, 128, 256),
         kernel_size: int = 5, n_groups: int = 8, time_embed_dim: int = 64, token_dim: int = 0,
+        activation: str = "mish",
     ) -> None:
         super().__init__()
         if not down_dims:
@@ -112,11 +128,11 @@ class TemporalUNet(nn.Module):
         self.time_embed = nn.Sequential(
             SinusoidalEmbedding(time_embed_dim),
             nn.Linear(time_embed_dim, 4 * time_embed_dim),
-            nn.Mish(),
+            activation_layer(activation),
             nn.Linear(4 * time_embed_dim, time_embed_dim),
         )
         film_dim = time_embed_dim + cond_dim
-        block = lambda a, b: FiLMResidualBlock(a, b, film_dim, kernel_size, n_groups)  # noqa: E731
+        block = lambda a, b: FiLMResidualBlock(a, b, film_dim, kernel_size, n_groups, activation)  # noqa: E731
 
         dims = [action_dim, *down_dims]
         self.down = nn.ModuleList()
@@ -136,7 +152,7 @@ class TemporalUNet(nn.Module):
                 nn.ConvTranspose1d(c_out, c_out, 4, stride=2, padding=1),
             ]))
         self.head = nn.Sequential(
-            ConvNormMish(down_dims[0], down_dims[0], kernel_size, n_groups),
+            ConvNormAct(down_dims[0], down_dims[0], kernel_size, n_groups, activation),
             nn.Conv1d(down_dims[0], action_dim, 1),
         )
 

@@ -68,6 +68,9 @@ class SteeringConfig:
     clip_output: clamp of the final normalized chunk before ``unnormalize`` (as the plain sampler).
     select: "best" = the particle with the highest final reward; "sample" = one drawn by the final
         FK weights (or by exp(R / fk_tau) when FK is off).
+    grasp_hold: weight of the grasp-hold reward on the gripper channel, in the reward program's
+        units, added while the fingers hold an object and the stage's goal is not reached
+        (``vls.steering.grasp_hold``); 0 = off (the paper leaves the gripper to the policy).
     """
 
     batch_size: int = 20
@@ -95,6 +98,7 @@ class SteeringConfig:
     clip_x0: float | None = 1.0
     clip_output: float | None = 1.0
     select: Select = "best"
+    grasp_hold: float = 0.0
 
     def __post_init__(self) -> None:
         if self.batch_size < 1:
@@ -113,6 +117,8 @@ class SteeringConfig:
             value = getattr(self, name)
             if value is not None and value <= 0:
                 raise ValueError(f"steering.{name} must be > 0 or null, got {value}")
+        if self.grasp_hold < 0:
+            raise ValueError(f"steering.grasp_hold must be >= 0, got {self.grasp_hold}")
         if self.rbf_coef < 0:
             raise ValueError(f"steering.rbf_coef must be >= 0, got {self.rbf_coef}")
         if not 0.0 <= self.rbf_early_fraction <= 1.0:

@@ -33,11 +33,15 @@ from vls.policies.base import DenoisingPolicy
 NormalizedReward = Callable[[Tensor], Tensor]  # normalized chunk (B, T, D) -> reward (B,)
 
 
-def normalized_reward(policy: DenoisingPolicy, adapter, reward_fn) -> NormalizedReward:
-    """``x (B, T, D)`` normalized -> ``reward_fn(adapter(policy.unnormalize(x)))`` ``(B,)``."""
+def normalized_reward(policy: DenoisingPolicy, adapter, reward_fn, action_reward=None) -> NormalizedReward:
+    """``x (B, T, D)`` normalized -> ``reward_fn(adapter(a))`` ``(B,)`` with ``a =
+    policy.unnormalize(x)``, plus ``action_reward(a)`` when given (a term on the actions
+    themselves, e.g. ``vls.steering.grasp_hold``)."""
 
     def reward(x: Tensor) -> Tensor:
-        return reward_fn(adapter(policy.unnormalize(x)))
+        actions = policy.unnormalize(x)
+        r = reward_fn(adapter(actions))
+        return r if action_reward is None else r + action_reward(actions)
 
     return reward
 

@@ -180,7 +180,7 @@ def feynman_kac_step(
 
 def steer(
     policy: DenoisingPolicy, cond: Tensor, reward_fn, adapter, cfg: SteeringConfig, *,
-    lam: float | None = None, generator: torch.Generator,
+    lam: float | None = None, generator: torch.Generator, action_reward=None,
 ) -> SteeringResult:
     """Sample one steered action chunk from the frozen ``policy``.
 
@@ -190,6 +190,9 @@ def steer(
     adapter: ``actions (B, T, D) -> traj (B, T, 3)`` (``vls.policies.adapters``).
     lam: guidance scale λ for this chunk (the controller's λ_t); ``None`` = ``cfg.lambda_max``.
     generator: on ``cond.device``; the only source of randomness.
+    action_reward: optional ``actions (B, T, D) -> (B,)`` added to ``reward_fn``'s value wherever
+        it is used (guidance, FK, selection); trusted code such as
+        ``vls.steering.grasp_hold.grasp_hold_reward``. Needs a ``reward_fn``.
     """
     cfg.check_for(policy.kind)
     lam = cfg.lambda_max if lam is None else float(lam)
@@ -203,13 +206,16 @@ def steer(
             "steer needs a reward_fn for guidance, FK resampling or best-of-B selection; pass one "
             "or use the 'base' method (B=1, no guidance, no FK)"
         )
+    if action_reward is not None and reward_fn is None:
+        raise ValueError("steer got an action_reward but no reward_fn: the action term is added "
+                         "to a stage reward")
     if reward_fn is not None and adapter is None:
         raise ValueError("steer got a reward_fn but no adapter: rewards score EE trajectories "
                          "(B, T, 3); pass the policy's action-to-trajectory adapter")
     if generator.device.type != torch.device(dev).type:
         raise ValueError(f"generator is on {generator.device} but cond is on {dev}; create it "
                          f"with torch.Generator(device={str(dev)!r})")
-    reward = None if reward_fn is None else normalized_reward(policy, adapter, reward_fn)
+    reward = None if reward_fn is None else normalized_reward(policy, adapter, reward_fn, action_reward)
     grid = time_grid(policy, cfg.num_steps)
     n_steps, M = len(grid), cfg.inner_steps(policy.kind)
     rbf_steps = round(cfg.rbf_early_fraction * n_steps) if cfg.rbf and cfg.rbf_coef > 0 else 0
@@ -266,7 +272,7 @@ def steer(
             x = x.clamp(-cfg.clip_output, cfg.clip_output)
         with torch.no_grad():
             actions = policy.unnormalize(x)
-            traj, final_r = _final_scores(adapter, reward_fn, actions, warnings)
+            traj, final_r = _final_scores(adapter, reward_fn, actions, warnings, action_reward)
         if use_fk and final_r is not None and bool(torch.isfinite(final_r).all()):
             log_w, _ = update_log_weights(log_w, final_r, r_prev, tau=cfg.fk_tau,
                                           potential=cfg.fk_potential)
@@ -285,8 +291,9 @@ def steer(
     )
 
 
-def _final_scores(adapter, reward_fn, actions: Tensor, warnings: list[str]):
-    """Adapter trajectory and final rewards of the clean chunks; rewards None when unusable."""
+def _final_scores(adapter, reward_fn, actions: Tensor, warnings: list[str], action_reward=None):
+    """Adapter trajectory and final rewards of the clean chunks (plus ``action_reward``); rewards
+    None when unusable."""
     if adapter is None:
         return None, None
     try:
@@ -316,6 +323,8 @@ def _final_scores(adapter, reward_fn, actions: Tensor, warnings: list[str]):
         logger.warning(msg)
         warnings.append(msg)
         r = torch.where(torch.isfinite(r), r, torch.full_like(r, float("nan")))
+    if action_reward is not None:
+        r = r + action_reward(actions).detach().to(r.dtype)
     return traj, r
 
 

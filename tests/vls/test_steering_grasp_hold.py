@@ -1,0 +1,86 @@
+"""Grasp hold: the reward on the gripper channel, steering on a toy whose gripper is bimodal,
+and the controller state that switches it on."""
+
+import pytest
+import torch
+
+from vls.controller import ControllerConfig, StageController
+from vls.runner import grasp_hold_weight
+from vls.steering import SteeringConfig, steer
+from vls.steering.grasp_hold import grasp_hold_reward
+from vls.steering.toy import GaussianMixturePolicy, PlanarTrajectory
+
+# chunks (T = 1, D = 2): [x, gripper]; 80% of the prior opens the gripper (1), 20% keeps it closed
+MEANS, STDS, WEIGHTS = [[0.3, 1.0], [0.3, 0.0]], [0.1, 0.1], [0.8, 0.2]
+
+
+def flat_reward(traj):
+    """A stage reward that does not care where the chunk goes (B,)."""
+    return torch.zeros(traj.shape[0], dtype=traj.dtype)
+
+
+def closed_share(kind, weight, lam, chunks=10):
+    pol = GaussianMixturePolicy(MEANS, STDS, WEIGHTS, kind=kind)
+    hold = grasp_hold_reward(weight) if weight > 0 else None
+    grippers = [steer(pol, pol.encode(), flat_reward, PlanarTrajectory(), SteeringConfig(batch_size=20, score_on="x0_direct"),
+                      lam=lam, generator=torch.Generator().manual_seed(s), action_reward=hold).particles[:, 0, 1]
+                for s in range(chunks)]
+    return (torch.cat(grippers) < 0.5).float().mean().item()
+
+
+def test_hold_reward_is_minus_weight_times_the_mean_positive_opening():
+    a = torch.zeros(3, 4, 8, requires_grad=True)
+    with torch.no_grad():
+        a[1, :, -1] = 1.0
+        a[2, :2, -1] = 2.0  # commands past "open" cost more (and keep their gradient)
+        a[2, 2:, -1] = -1.0  # commands past "closed" cost nothing
+    r = grasp_hold_reward(0.05)(a)
+    assert torch.allclose(r, torch.tensor([0.0, -0.05, -0.05]))
+    (grad,) = torch.autograd.grad(r.sum(), a)
+    assert torch.allclose(grad[2, :, -1], torch.tensor([-0.0125, -0.0125, 0.0, 0.0]))
+    assert torch.count_nonzero(grad[..., :-1]) == 0  # the joints are left to the stage reward
+    with pytest.raises(ValueError, match=">= 0"):
+        grasp_hold_reward(-1.0)
+
+
+@pytest.mark.parametrize("kind,lam", [("diffusion", 10.0), ("flow", 3.0)])
+def test_hold_steers_the_gripper_channel_closed(kind, lam):
+    assert closed_share(kind, 0.0, lam) < 0.5  # the closed mode holds 20% of the prior
+    assert closed_share(kind, 3.0, lam) >= 0.95
+
+
+def test_steer_refuses_an_action_reward_without_a_stage_reward():
+    pol = GaussianMixturePolicy(MEANS, STDS, WEIGHTS)
+    cfg = SteeringConfig(batch_size=1, guidance=False, fk=False, rbf=False, mcmc_steps=1)
+    with pytest.raises(ValueError, match="action_reward"):
+        steer(pol, pol.encode(), None, None, cfg, generator=torch.Generator(),
+              action_reward=grasp_hold_reward(1.0))
+
+
+def test_controller_keeps_closed_only_while_holding_before_the_goal():
+    ctrl = StageController(ControllerConfig(r_high=0.95, r_low=0.85), num_stages=2, lambda_max=1.0)
+    cfg = SteeringConfig(grasp_hold=0.05)
+    assert not ctrl.keep_closed and grasp_hold_weight(cfg, ctrl) == 0.0  # nothing observed yet
+    ctrl.observe(-1.0, gripper=1.0)  # open: nothing to hold
+    assert not ctrl.keep_closed
+    ctrl.observe(-1.0, gripper=0.02)  # "gripper closed" on nothing (Eq. 9 advances to stage 2)
+    assert ctrl.stage == 2 and not ctrl.keep_closed
+    ctrl.observe(-1.0, gripper=0.48)  # now around a cube (re-baselined: progress 0)
+    assert ctrl.keep_closed and grasp_hold_weight(cfg, ctrl) == 0.05
+    assert grasp_hold_weight(SteeringConfig(), ctrl) == 0.0  # the paper presets: off
+    ctrl.observe(-0.5, gripper=0.48)  # progress 0.5: still on the way
+    assert ctrl.keep_closed
+    ctrl.observe(-0.15, gripper=0.48)  # progress 0.85 >= release_progress, below r_high: may let go
+    assert ctrl.stage == 2 and not ctrl.keep_closed
+    ctrl.observe(-0.5, gripper=0.48)  # drifted away again: hold
+    assert ctrl.keep_closed
+    decision = ctrl.observe(-0.01, gripper=0.48)  # progress 0.99 > r_high: Eq. 9 advances past the last stage
+    assert decision.action == "advance" and ctrl.done and not ctrl.keep_closed
+    assert grasp_hold_weight(cfg, None) == 0.0
+
+
+def test_hold_thresholds_are_checked():
+    with pytest.raises(ValueError, match="held_opening"):
+        ControllerConfig(held_opening=0.7)
+    with pytest.raises(ValueError, match="release_progress"):
+        ControllerConfig(release_progress=1.5)

@@ -1,0 +1,44 @@
+"""Grasp hold: a reward on the gripper channel that keeps a held object held until the goal.
+
+Stage reward programs score the end-effector path only; as in the VLS paper, the frozen policy
+decides when the fingers open and close. A multimodal policy that guidance pulls away from the
+mode it was following can still open its fingers on that mode's schedule: in ``place_cube`` the
+steered arm carries the cube towards the named plate while the chunk, timed for the other
+plate, already releases it, and the cube drops between the plates.
+
+While the controller sees the fingers closed on an object and the stage's normalized reward
+below ``controller.release_progress`` (``StageController.keep_closed``), the runner adds, for
+every particle,
+
+    R_hold(a) = -w · mean_t max(g_t, 0)
+
+to the stage reward, where ``g_t`` is the gripper command of step ``t`` of the chunk (the last
+action channel: 1 open, 0 closed) and ``w = steering.grasp_hold`` is in the reward program's
+units (the tabletop programs return negative squared distances in m², so ``w = 0.05`` makes a
+fully opening chunk cost as much as a 22 cm miss). Guidance then pushes the gripper channel
+closed like any other reward gradient, and FK resampling and best-of-B selection prefer the
+particles that keep holding. Once the stage is that close to its goal the term is dropped and
+the policy releases where it was trained to.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+from torch import Tensor
+
+ActionReward = Callable[[Tensor], Tensor]  # unnormalized actions (B, T, D) -> (B,)
+
+
+def grasp_hold_reward(weight: float) -> ActionReward:
+    """``actions (B, T, D)`` (last channel = gripper command, 1 open) -> ``(B,)``, ``≤ 0``.
+
+    Commands past "open" keep their gradient (a clean estimate often overshoots 1 slightly);
+    commands at or below 0 are closed and cost nothing."""
+    if weight < 0:
+        raise ValueError(f"grasp hold weight must be >= 0, got {weight}")
+
+    def reward(actions: Tensor) -> Tensor:
+        return -weight * actions[..., -1].clamp(min=0.0).mean(dim=-1)
+
+    return reward
