@@ -16,6 +16,7 @@ policy:
   kernel_size: 5
   n_groups: 8
   time_embed_dim: 64
+  activation: silu
   obs_hidden: 128
   cond_dim: 128
   token_dim: 64
@@ -26,7 +27,7 @@ policy:
   clip_sample: 1.0
   flow_time_scale: 100.0
 train:
-  steps: 12000
+  steps: 6000
   batch_size: 128
   lr: 0.003
   warmup_steps: 200
@@ -38,5 +39,5 @@ train:
   save_every: 1000
   log_every: 25
   max_demos: null
-  num_threads: 1
+  num_threads: 2
   proprio_noise: 0.05

@@ -17,9 +17,11 @@ Stage queries are answered from the request: ``reward_low`` -> reinforce the sta
 ``reward_high`` elsewhere -> advance if a next stage exists, else guidance off;
 gripper closed on a grasp stage -> advance, unless the measured finger opening is below
 ``EMPTY_GRIP_OPENING`` (the fingers met each other, not the object: the grasp missed) -> stay on
-the stage and keep steering; gripper opened on the last (placing) stage -> done when its
-normalized reward is at least ``RELEASED_AT_TARGET`` (the object was let go over the
-destination), else back to stage 1 to grasp it again.
+the stage and keep steering; gripper opened on the last (placing) stage -> done, guidance off.
+The mock cannot see where the object landed, and its keypoints come from the first frame, so a
+second grasp could not be steered to a dropped object anyway; an early release is prevented
+upstream instead (the controller's grasp hold, ``vls.steering.grasp_hold``). Sending the arm
+back to the object's first position after a release on the plate would sweep it off again.
 """
 
 from __future__ import annotations
@@ -35,7 +37,6 @@ from rewards.vlm.schema import RewardRequest, StageRequest
 
 HOVER_M = 0.10  # hover height above the release point during transport, metres
 CLEARANCE_M = 0.01  # released object's bottom above the destination's top, metres
-RELEASED_AT_TARGET = 0.8  # normalized last-stage reward at which a release counts as done
 # Closed fingers read ~0.48 around a 4 cm cube and ~0 around nothing (sim.robot.gripper_opening).
 EMPTY_GRIP_OPENING = 0.25
 
@@ -142,10 +143,7 @@ def decide_stage(request: StageRequest) -> tuple[int, bool, str, str]:
             return s + 1, True, "advance", "the gripper closed on the object; carry it to the next target"
         return s, True, "maintain", "the gripper closed; keep the current stage"
     if not has_next and not grasp:
-        if request.normalized_reward is not None and request.normalized_reward >= RELEASED_AT_TARGET:
-            return 0, False, "maintain", "the gripper opened at the last target; the task is done"
-        if s > 1:
-            return 1, True, "reinforce", "the object was released away from the target; grasp it again"
+        return 0, False, "maintain", "the gripper let the object go on the last stage; the task is over"
     return s, True, "maintain", "the gripper opened before the stage was done; keep steering"
 
 

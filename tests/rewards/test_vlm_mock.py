@@ -178,8 +178,8 @@ def stage(trigger, current, stages=("Move the gripper to grasp the red cube", "C
     (stage("reward_high", 1, closed=False, opening=1.0, reward=0.9), ("maintain", 1, False, False)),
     (stage("gripper", 1, closed=False), ("maintain", 1, True, False)),
     (stage("gripper", 2, closed=False, reward=0.9), ("maintain", 2, False, True)),  # released on the plate: done
-    (stage("gripper", 2, closed=False, reward=0.3), ("reinforce", 1, True, False)),  # dropped early: regrasp
-    (stage("gripper", 2, closed=False, reward=None), ("reinforce", 1, True, False)),
+    (stage("gripper", 2, closed=False, reward=0.3), ("maintain", 2, False, True)),  # a release ends the task
+    (stage("gripper", 2, closed=False, reward=None), ("maintain", 2, False, True)),
     (stage("reward_high", 2, reward=0.95), ("maintain", 2, False, False)),
     (stage("reward_high", 1, stages=("move above the plate", "lower onto it")), ("advance", 2, True, False)),
     (stage("reward_high", 1, stages=("touch the red cube",)), ("maintain", 1, False, False)),
