@@ -71,7 +71,7 @@ class ControllerConfig:
     held_opening: observed opening at or above which a closed gripper holds an object (fingers
         closed on nothing read ~0, around a 4 cm cube ~0.48); see ``keep_closed``.
     release_progress: normalized stage reward at or above which a held object may be let go
-        (``keep_closed`` turns off); the mock VLM counts a release from there as placed.
+        (``keep_closed`` turns off).
     max_vlm_queries: stage queries per episode (the paper: 10).
     fallback: what decides a trigger when the VLM cannot be asked: "eq9" (see module docstring)
         or "maintain" (nothing changes).
@@ -254,9 +254,9 @@ class StageController:
         a stage is active, the last observed gripper is closed around an object (opening in
         ``[held_opening, gripper_threshold)``) and the stage's progress is below
         ``release_progress`` (or unknown, right after a switch)."""
-        opening, rho = self._gripper_opening, self._progress
-        return (not self.done and opening is not None
-                and self.cfg.held_opening <= opening < self.cfg.gripper_threshold
+        rho = self._progress
+        return (not self.done and bool(self._gripper_closed)
+                and self._gripper_opening >= self.cfg.held_opening
                 and (rho is None or rho < self.cfg.release_progress))
 
     @property
