@@ -16,7 +16,7 @@ import mujoco
 import numpy as np
 
 from sim import robot
-from sim.objects import CUBE_SIZE, PLATE_HEIGHT, PLATE_RADIUS, ObjectSpec, shape_mesh
+from sim.objects import CUBE_SIZE, ObjectSpec, shape_mesh
 
 logger = logging.getLogger(__name__)
 
@@ -257,13 +257,15 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, place: Placement) -> None:
     if obj.shape == "box":
         body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[CUBE_SIZE / 2] * 3, condim=4,
                       friction=[1.0, 0.01, 0.0005], **common)
-    elif obj.shape == "plate":
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_CYLINDER, size=[PLATE_RADIUS, PLATE_HEIGHT / 2, 0],
-                      friction=[1.0, 0.005, 0.0001], **common)
-    else:
-        mesh = shape_mesh(obj.shape)
-        asset = spec.add_mesh(name=f"{obj.body}_mesh", uservert=mesh.vertices.ravel().tolist(),
-                              userface=mesh.faces.ravel().tolist())
-        asset.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_CONVEX
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=asset.name, condim=4,
-                      friction=[1.0, 0.01, 0.0005], **common)
+        return
+    # Plates are a 48-sided prism mesh, not a cylinder geom: MuJoCo 4.0.1's multi-point box-
+    # cylinder collision reports phantom contacts ~9 cm deep when a tilted cube lands on the
+    # thin disc, and the solver fires the cube off the plate at 1-3 m/s (13% of tilted,
+    # spinning drops; 0% with the prism).
+    mesh = shape_mesh(obj.shape)
+    asset = spec.add_mesh(name=f"{obj.body}_mesh", uservert=mesh.vertices.ravel().tolist(),
+                          userface=mesh.faces.ravel().tolist())
+    asset.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_CONVEX
+    surface = (dict(friction=[1.0, 0.005, 0.0001]) if obj.shape == "plate"
+               else dict(condim=4, friction=[1.0, 0.01, 0.0005]))
+    body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=asset.name, **surface, **common)
