@@ -39,6 +39,21 @@ def cluster_candidates(features: np.ndarray, k: int, seed: int, n_init: int = 1)
     return np.unique(np.array(picks, dtype=np.int64))
 
 
+def object_centre(points: np.ndarray, percentile: float) -> np.ndarray:
+    """(3,) centre of the box spanned by the ``percentile``-th and (100 - ``percentile``)-th
+    percentiles of an object's fused points (N, 3) along each world axis.
+
+    Keypoints are observed surface points, so they sit on the faces a camera sees (a cube's
+    keypoint is ~2 cm in front of and above its centre from the front camera). The box of the
+    points spans the object wherever a camera sees it end to end (a top face seen whole, a
+    front face down to the table), so its centre lies inside the object, near its true centre;
+    the percentiles drop stray mask-edge pixels.
+    """
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+    lo, hi = np.percentile(pts, [percentile, 100.0 - percentile], axis=0)
+    return (lo + hi) / 2
+
+
 def in_workspace(xyz: np.ndarray, bounds: np.ndarray) -> np.ndarray:
     """(M,) bool: points (M, 3) inside the axis-aligned ``bounds`` (3, 2) [[lo, hi] per axis]."""
     xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)

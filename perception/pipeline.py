@@ -22,7 +22,13 @@ from threadpoolctl import ThreadpoolController
 from perception.backproject import backproject_pixels, project
 from perception.errors import EmptyDepthError, NoTableError, ObjectNotFoundError, PerceptionError
 from perception.features import FeatureConfig, FeatureExtractor, keypoint_features, make_extractor
-from perception.keypoints import cluster_candidates, in_workspace, merge_close, stable_order
+from perception.keypoints import (
+    cluster_candidates,
+    in_workspace,
+    merge_close,
+    object_centre,
+    stable_order,
+)
 from perception.segment import SegmentConfig, Segmenter, clean_masks, make_segmenter
 from perception.view import View
 
@@ -46,6 +52,7 @@ class PerceptionConfig:
     kmeans_n_init: int = 1             # k-means++ restarts (seeded)
     max_points_per_object: int = 1500
     merge_radius: float = 0.05
+    centre_percentile: float = 2.0     # the object-centre box spans these point percentiles
     # The table in front of the robot (base at the origin, table top z = 0); keeps the
     # robot's own base out of label-free segmentation.
     workspace_bounds: list[list[float]] = field(
@@ -70,6 +77,8 @@ class PerceptionConfig:
             raise ValueError(f"kmeans_n_init must be >= 1, got {self.kmeans_n_init}")
         if self.max_points_per_object < 10:
             raise ValueError(f"max_points_per_object must be >= 10, got {self.max_points_per_object}")
+        if not 0.0 <= self.centre_percentile < 50.0:
+            raise ValueError(f"centre_percentile must be in [0, 50), got {self.centre_percentile}")
         if self.merge_radius < 0:
             raise ValueError(f"merge_radius must be >= 0 metres, got {self.merge_radius}")
         b = np.asarray(self.workspace_bounds, dtype=np.float64)
@@ -90,7 +99,9 @@ class Keypoints:
 
     xyz: (K, 3) world metres. labels: K object names. pixels: (K, 2) int (u, v) in ``camera``
     (may fall outside the image for a keypoint seen only by another camera). objects: {object
-    name: MuJoCo body name} for the objects that got keypoints, in request order. masks:
+    name: MuJoCo body name} for the objects that got keypoints, in request order. centres:
+    {object name: (3,) world metres} estimated centre of each object in ``objects``, inside the
+    object where the keypoints sit on its seen surface (``keypoints.object_centre``). masks:
     {object name: (H, W) bool} in ``camera``. missing: {object name: reason} for requested
     objects without keypoints (only when on_missing="warn"). timings: seconds per stage.
     """
@@ -101,6 +112,7 @@ class Keypoints:
     objects: dict[str, str]
     masks: dict[str, np.ndarray]
     camera: str
+    centres: dict[str, np.ndarray] = field(default_factory=dict)
     missing: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
 
@@ -118,6 +130,7 @@ class Keypoints:
             "labels": list(self.labels),
             "pixels": self.pixels.astype(int).tolist(),
             "objects": dict(self.objects),
+            "centres": {n: np.round(c, 6).tolist() for n, c in self.centres.items()},
         }
 
 
@@ -220,6 +233,7 @@ def _perceive(frames, cameras, cfg: PerceptionConfig, objects, geom_to_object, s
     # 2. per object: fused points, features, k-means candidates, bounds, merge
     rng = np.random.default_rng(cfg.seed)
     xyz_all, obj_all = [], []
+    centres: dict[str, np.ndarray] = {}
     missing: dict[str, str] = {}
     timings["features"] = timings["keypoints"] = 0.0
     for oi, name in enumerate(names):
@@ -237,6 +251,7 @@ def _perceive(frames, cameras, cfg: PerceptionConfig, objects, geom_to_object, s
             cand = cand[merge_close(cand, cfg.merge_radius)]
             xyz_all.append(cand)
             obj_all.append(np.full(len(cand), oi))
+            centres[name] = object_centre(points, cfg.centre_percentile)
         else:
             missing[name] = "all its keypoint candidates lie outside workspace_bounds"
         timings["keypoints"] += time.perf_counter() - t
@@ -263,6 +278,7 @@ def _perceive(frames, cameras, cfg: PerceptionConfig, objects, geom_to_object, s
     return Keypoints(
         xyz=xyz, labels=[names[i] for i in obj.tolist()], pixels=pixels,
         objects={n: bodies[n] for n in names if n in found},
+        centres={n: centres[n] for n in names if n in found},
         masks={n: main_masks[n] for n in names if n in main_masks},
         camera=main.name, missing=missing, timings=timings,
     )

@@ -125,7 +125,7 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
                        transcript=Transcript.from_dicts(list(rec["vlm"]), source=str(rec.path)))
         try:
             resp = vlm.generate_rewards(RewardRequest(instruction, kp.xyz, kp.labels, annotated,
-                                                      horizon=int(meta["horizon"])))
+                                                      horizon=int(meta["horizon"]), centres=kp.centres))
             program, stage_names, source = resp.program, list(resp.stages), resp.source
         except RewardGenerationFailed as exc:
             logger.info("reward generation fails in replay as well: %s", exc)

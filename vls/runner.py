@@ -381,7 +381,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
         vlm.new_transcript()
         try:
             resp = vlm.generate_rewards(RewardRequest(instruction, kp.xyz, kp.labels, annotated,
-                                                      horizon=policy.horizon))
+                                                      horizon=policy.horizon, centres=kp.centres))
             program, stage_names = resp.program, list(resp.stages)
             rec.programs.append({"source": resp.source, "stages": stage_names, "attempts": resp.attempts,
                                  "num_stages": int(program.num_stages)})

@@ -6,11 +6,14 @@ format (``num_stages``, ``stageN_guidance(keypoints, action_sequence)`` returnin
 ``reward.mean()``). The reply goes through the same code extraction and sandbox as any model's.
 
 - touch X: 1 stage; minus the time-weighted squared distance of the trajectory to the centre of
-  X's keypoints, the last 30% of the points weighted 3x.
-- place X on Y: stage 1 as touching X (grasp); stage 2 pulls the xy position to Y's centre at
-  every point and the height first to a hover point above Y, then (last 40%) down to the
-  release height: Y's highest keypoint plus half of X's height (X's highest keypoint above
-  the lowest keypoint of the scene, which stands in for the table), plus 1 cm.
+  X's keypoints (a point on its seen surface, where a touch lands), the last 30% of the points
+  weighted 3x.
+- place X on Y: stage 1 as touching X, but aimed at X's estimated centre (``request.centres``,
+  written as an offset from its keypoints' mean) so the fingers close around X, not on the face
+  its keypoints sit on; stage 2 pulls the xy position to Y's estimated centre at every point
+  and the height first to a hover point above Y, then (last 40%) down to the release height:
+  Y's highest keypoint plus half of X's height (X's highest keypoint above the lowest keypoint
+  of the scene, which stands in for the table), plus 1 cm.
 
 Stage queries are answered from the request: ``reward_low`` -> reinforce the stage;
 ``reward_high`` on a grasp stage -> keep it with guidance off (the policy closes the gripper);
@@ -55,7 +58,7 @@ def stage{n}_guidance(keypoints, action_sequence):
     # {comment}
 {weights}
     target_idx = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
-    target_pos = keypoints[target_idx].mean(dim=0)
+    target_pos = keypoints[target_idx].mean(dim=0){offset}
     dists = torch.norm(action_sequence - target_pos, dim=-1)
     reward = -(dists ** 2 * weights).sum(dim=1)
     return reward.mean()
@@ -66,7 +69,7 @@ def stage{n}_guidance(keypoints, action_sequence):
     # {comment}
 {weights}
     dest_idx = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
-    dest_center = keypoints[dest_idx].mean(dim=0)
+    dest_center = keypoints[dest_idx].mean(dim=0){offset}
     release_z = dest_center[2] + {dz_low:.3f}
     hover_z = dest_center[2] + {dz_high:.3f}
     z_target = torch.where(timesteps >= final_start, release_z, hover_z)
@@ -81,6 +84,18 @@ def _indices(labels: list[str], name: str) -> list[int]:
     return [i for i, label in enumerate(labels) if label == name]
 
 
+def _centre_offset(kp: np.ndarray, idx: list[int], centre: list[float] | None) -> tuple[np.ndarray, str]:
+    """(centre (3,), source text adding it to the mean of keypoints ``idx``): the object's
+    estimated centre where the request has one, else the keypoint mean itself (no text)."""
+    mean = kp[idx].mean(axis=0)
+    if centre is None:
+        return mean, ""
+    dx, dy, dz = np.asarray(centre) - mean
+    return np.asarray(centre, dtype=np.float64), (
+        f" + torch.tensor([{dx:.4f}, {dy:.4f}, {dz:.4f}], device=keypoints.device)"
+        "  # to the estimated centre")
+
+
 def touch_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
     idx = _indices(request.labels, parsed.target)
     return (
@@ -88,7 +103,7 @@ def touch_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
         f"# Stage 1: Move the gripper to touch the {parsed.target}\n\n"
         "num_stages = 1\n\n"
         + _APPROACH.format(n=1, comment=f"pull the trajectory to the centre of the {parsed.target}",
-                           weights=_WEIGHTS.format(late=0.7), idx=idx)
+                           weights=_WEIGHTS.format(late=0.7), idx=idx, offset="")
     )
 
 
@@ -98,18 +113,19 @@ def place_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
     lowest = float(kp[:, 2].min())  # stands in for the table
     # the gripper holds the object about half-way up: half its visible height above the table
     grasp_height = float(np.clip((kp[src, 2].max() - lowest) / 2, 0.01, 0.10))
-    dest_mean, dest_top = float(kp[dst, 2].mean()), float(kp[dst, 2].max())
-    dz_low = dest_top + grasp_height + CLEARANCE_M - dest_mean
+    _, grasp_offset = _centre_offset(kp, src, request.centres.get(parsed.target))
+    dest_centre, dest_offset = _centre_offset(kp, dst, request.centres.get(parsed.destination))
+    dz_low = float(kp[dst, 2].max()) + grasp_height + CLEARANCE_M - dest_centre[2]
     return (
         "# Task breakdown:\n"
         f"# Stage 1: Move the gripper to grasp the {parsed.target}\n"
         f"# Stage 2: Carry the {parsed.target} above the {parsed.destination} and lower it onto it\n\n"
         "num_stages = 2\n\n"
         + _APPROACH.format(n=1, comment=f"grasp: pull the trajectory to the centre of the {parsed.target}",
-                           weights=_WEIGHTS.format(late=0.7), idx=src)
+                           weights=_WEIGHTS.format(late=0.7), idx=src, offset=grasp_offset)
         + "\n"
         + _PLACE.format(n=2, comment=f"place: xy over the {parsed.destination}, hover, then lower",
-                        weights=_WEIGHTS.format(late=0.6), idx=dst, dz_low=dz_low,
+                        weights=_WEIGHTS.format(late=0.6), idx=dst, offset=dest_offset, dz_low=dz_low,
                         dz_high=dz_low + HOVER_M)
     )
 

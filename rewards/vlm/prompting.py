@@ -75,6 +75,13 @@ def keypoint_positions(keypoints: list[list[float]], labels: list[str]) -> str:
     )
 
 
+def object_centres(centres: dict[str, list[float]]) -> str:
+    """One ``"red cube: [0.512, -0.103, 0.020]"`` line per object, or a note that none is known."""
+    if not centres:
+        return "(not estimated: use the mean of an object's keypoints)"
+    return "\n".join(f"- {name}: [{x:.3f}, {y:.3f}, {z:.3f}]" for name, (x, y, z) in centres.items())
+
+
 def render_reward_prompt(request: RewardRequest, patterns: list[str] | tuple[str, ...],
                          with_image: bool = True) -> str:
     """The full reward-generation prompt for ``request`` (the image travels beside the text)."""
@@ -89,6 +96,7 @@ def render_reward_prompt(request: RewardRequest, patterns: list[str] | tuple[str
         "num_keypoints": str(request.num_keypoints),
         "keypoint_object_map": keypoint_object_map(request.labels),
         "keypoint_positions": keypoint_positions(request.keypoints, request.labels),
+        "object_centres": object_centres(request.centres),
         "horizon": str(request.horizon),
         "task_patterns": task_patterns(patterns),
         "image_note": image_note,

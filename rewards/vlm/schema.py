@@ -40,6 +40,9 @@ class RewardRequest:
     labels: (K,) object name of each keypoint, e.g. "red cube".
     annotated_image: (H, W, 3) uint8 scene image with keypoint indices drawn, or None.
     horizon: T, trajectory length the program is probed with.
+    centres: {object name: (3,) world metres} estimated object centres (perception's
+        ``Keypoints.centres``: keypoints lie on seen surfaces, a centre inside the object);
+        empty when unknown. Every name must label a keypoint.
     """
 
     instruction: str
@@ -47,6 +50,7 @@ class RewardRequest:
     labels: list[str]
     annotated_image: np.ndarray | None = None
     horizon: int = 16
+    centres: dict[str, list[float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.instruction, str) or not self.instruction.strip():
@@ -65,6 +69,16 @@ class RewardRequest:
             raise ValueError(f"RewardRequest.horizon must be >= 2, got {self.horizon}")
         self.horizon = int(self.horizon)
         self.annotated_image = check_image(self.annotated_image, "RewardRequest.annotated_image")
+        centres = {}
+        for name, c in dict(self.centres).items():
+            c = np.asarray(_to_numpy(c), dtype=np.float64)
+            if c.shape != (3,) or not np.isfinite(c).all():
+                raise ValueError(f"RewardRequest.centres[{name!r}] must be 3 finite numbers, got {c.tolist()}")
+            if name not in self.labels:
+                raise ValueError(f"RewardRequest.centres names {name!r}, which labels no keypoint; "
+                                 f"the objects are {sorted(set(self.labels))}")
+            centres[str(name)] = c.tolist()
+        self.centres = centres
 
     @property
     def num_keypoints(self) -> int:

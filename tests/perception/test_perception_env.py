@@ -69,6 +69,22 @@ def test_perceive_env_covers_every_object_within_1cm(env, segmenter):
     assert ((kp.pixels >= 0) & (kp.pixels < [w, h])).all()
 
 
+@pytest.mark.parametrize("perturbation", ["none", "position"])
+def test_object_centres_lie_within_1cm_of_the_true_centres(perturbation):
+    # keypoints sit on the faces the front camera sees (a cube's ~2.5 cm from its centre); the
+    # estimated centres are what a grasp and a place aim at
+    for seed in (1000, 1001, 1002):
+        e = sim.make_env("place_cube", perturbation, seed)
+        kp, _ = perceive_env(e, PerceptionConfig())
+        assert set(kp.centres) == set(kp.objects)
+        for name, centre in kp.centres.items():
+            true = e.object_position(name)
+            assert np.linalg.norm(centre - true) < 0.012, (seed, name, centre - true)
+            if name.endswith("cube"):
+                assert np.linalg.norm(kp.xyz[kp.indices(name)].mean(axis=0) - true) > 0.015
+        e.close()
+
+
 def test_front_and_wrist_fusion(env):
     cfg = PerceptionConfig(cameras=["front", "wrist"], merge_radius=0.0)
     kp, frames = perceive_env(env, cfg, objects=["red cube", "green plate"])
@@ -91,8 +107,9 @@ def test_vls_perceive_writes_its_files_and_the_scene_rebuilds(tmp_path, capsys):
     assert {"keypoints.json", "annotated.png", "scene.xml", "state.json", "config.yaml"} <= {
         p.name for p in out.iterdir()}
     doc = json.loads((out / "keypoints.json").read_text())
-    assert set(doc) == {"keypoints", "labels", "pixels", "objects"}
-    assert set(doc["labels"]) == set(doc["objects"]) == {"red cube", "green cube", "blue cube"}
+    assert set(doc) == {"keypoints", "labels", "pixels", "objects", "centres"}
+    assert set(doc["labels"]) == set(doc["objects"]) == set(doc["centres"]) == {
+        "red cube", "green cube", "blue cube"}
     assert "red cube" in capsys.readouterr().out
     # scene.xml + state.json rebuild the scene: object bodies land where the env had them
     env = sim.make_env("touch_cube", "position", seed=3)

@@ -8,8 +8,25 @@ from perception.keypoints import (
     in_workspace,
     mean_shift,
     merge_close,
+    object_centre,
     stable_order,
 )
+
+
+def test_object_centre_of_a_half_seen_cube_is_its_centre_where_the_point_mean_is_not():
+    # a 4 cm cube at c seen from the front (+x) and above: its top face and front face only,
+    # plus 1% stray points 10 cm off that the percentiles must ignore
+    rng = np.random.default_rng(0)
+    c, h = np.array([0.5, 0.1, 0.02]), 0.02
+    u = rng.uniform(-h, h, size=(2, 600, 2))
+    top = np.column_stack([c[0] + u[0, :, 0], c[1] + u[0, :, 1], np.full(600, c[2] + h)])
+    front = np.column_stack([np.full(600, c[0] + h), c[1] + u[1, :, 0], c[2] + u[1, :, 1]])
+    stray = c + np.array([0.10, 0.0, 0.10]) + 0.001 * rng.standard_normal((12, 3))
+    pts = np.concatenate([top, front, stray])
+    assert np.abs(object_centre(pts, percentile=2.0) - c).max() < 0.002
+    assert np.abs(pts.mean(axis=0) - c).max() > 0.01  # the bias the centre removes
+    with_strays = object_centre(pts, percentile=0.0)
+    assert np.abs(with_strays - c).max() > 0.02  # percentile 0 is the raw bounding box
 
 
 def test_cluster_candidates_are_members_nearest_each_centre():

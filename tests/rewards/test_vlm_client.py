@@ -200,6 +200,10 @@ def test_request_validation():
         RewardRequest("x", [[0.0, 1.0]], ["a"])
     with pytest.raises(ValueError, match="uint8"):
         RewardRequest("x", KEYPOINTS, LABELS, np.zeros((4, 4, 3), np.float32))
+    with pytest.raises(ValueError, match="centres names 'teapot', which labels no keypoint"):
+        RewardRequest("x", KEYPOINTS, LABELS, centres={"teapot": [0.0, 0.0, 0.0]})
+    with pytest.raises(ValueError, match="3 finite numbers"):
+        RewardRequest("x", KEYPOINTS, LABELS, centres={LABELS[0]: [0.0, float("nan"), 0.0]})
     with pytest.raises(ValueError, match="current_stage"):
         StageRequest("x", ["a"], 2, "reward_low")
     with pytest.raises(ValueError, match="trigger"):

@@ -140,6 +140,33 @@ def test_place_rewards_grasp_then_lower_onto_the_plate(vlm):
     assert abs(best - (0.008 + 0.016 + 0.01)) <= 0.0026
 
 
+def _still(point) -> torch.Tensor:
+    return torch.tensor(point, dtype=torch.float64).expand(HORIZON, 3)
+
+
+def test_grasp_and_place_aim_at_the_estimated_centres_when_the_request_has_them(vlm):
+    # the fake keypoints of a cube sit on its faces; perception's centre estimates lie inside
+    centres = {"red cube": [0.51, -0.14, 0.02], "green plate": [0.31, 0.04, 0.004]}
+    text = "put the red cube on the green plate"
+    with_centres = vlm.generate_rewards(RewardRequest(text, KEYPOINTS, LABELS, None, HORIZON, centres=centres))
+    without = vlm.generate_rewards(request(text))
+    assert "to the estimated centre" in with_centres.source and "estimated" not in without.source
+    kp = torch.tensor(KEYPOINTS, dtype=torch.float64)
+    red_mean = kp[[i for i, lab in enumerate(LABELS) if lab == "red cube"]].mean(0)
+    at_centre, at_mean = _still(centres["red cube"]), red_mean.expand(HORIZON, 3)
+    r = with_centres.program.reward(1, kp, torch.stack([at_centre, at_mean]))
+    assert r[0].item() == pytest.approx(0.0, abs=1e-7) and r[1] < r[0]  # offsets print to 0.1 mm
+    r = without.program.reward(1, kp, torch.stack([at_centre, at_mean]))
+    assert r[1].item() == pytest.approx(0.0, abs=1e-12) and r[0] < r[1]
+    # stage 2: over the plate's centre estimate beats over its keypoint mean (same heights)
+    plate_mean = kp[[i for i, lab in enumerate(LABELS) if lab == "green plate"]].mean(0)
+    traj = torch.empty(2, HORIZON, 3, dtype=torch.float64)
+    traj[0, :, :2], traj[1, :, :2] = torch.tensor(centres["green plate"][:2]), plate_mean[:2]
+    traj[..., 2] = 0.05
+    r = with_centres.program.reward(2, kp, traj)
+    assert r[0] > r[1]
+
+
 def test_mock_is_deterministic(vlm):
     a = vlm.generate_rewards(request("stack the red cube on top of the blue cube"))
     b = make_vlm(VLMConfig()).generate_rewards(request("stack the red cube on top of the blue cube"))

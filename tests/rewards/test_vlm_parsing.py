@@ -168,6 +168,10 @@ def test_reward_prompt_holds_the_query_facts_and_no_placeholders():
         assert rule in text
     without = render_reward_prompt(RewardRequest("touch", KEYPOINTS, LABELS, None, 16), [])
     assert "No image is attached" in without and "no task-specific patterns" in without
+    assert "(not estimated: use the mean of an object's keypoints)" in without
+    with_centres = render_reward_prompt(
+        RewardRequest("touch", KEYPOINTS, LABELS, None, 16, centres={"red cube": [0.5, -0.1, 0.02]}), [])
+    assert "- red cube: [0.500, -0.100, 0.020]" in with_centres and "not estimated" not in with_centres
 
 
 def test_stage_prompt_trigger_words_and_images():

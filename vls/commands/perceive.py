@@ -20,7 +20,8 @@ their depth, cluster per-object features into keypoints, filter them to the work
 near ones. Writes to --out:
 
   keypoints.json  {"keypoints": [[x,y,z],...], "labels": [...], "pixels": [[u,v],...],
-                   "objects": {name: MuJoCo body}}
+                   "objects": {name: MuJoCo body}, "centres": {name: [x,y,z]}}
+                  (a centre is the object's estimated middle; keypoints are surface points)
   annotated.png   the first camera's RGB with numbered keypoint markers
   scene.xml       the compiled model (mujoco.mj_saveLastXML), objects at their reset poses
   state.json      {"qpos", "qvel", ...}: load scene.xml, set qpos, mj_forward -> the same scene
