@@ -8,10 +8,12 @@ format (``num_stages``, ``stageN_guidance(keypoints, action_sequence)`` returnin
 - touch X: 1 stage; minus the time-weighted squared distance of the trajectory to the centre of
   X's keypoints (a point on its seen surface, where a touch lands), the last 30% of the points
   weighted 3x.
-- place X on Y: stage 1 as touching X, but aimed at X's estimated centre (``request.centres``,
-  written as an offset from its keypoints' mean) so the fingers close around X, not on the face
-  its keypoints sit on; stage 2 pulls the xy position to Y's estimated centre at every point
-  and the height first to a hover point above Y, then (last 40%) down to the release height:
+- place X on Y: stage 1 (grasp) pulls the xy position to X's estimated centre
+  (``request.centres``, written as an offset from its keypoints' mean, so the fingers close
+  around X, not on the face its keypoints sit on) and the height to 3 cm above X's top while
+  the gripper is more than 2 cm away horizontally, falling quadratically to the centre as it
+  comes over X (a descent beside X knocks it away); stage 2 pulls the xy position to Y's
+  estimated centre at every point and the height first to a hover point above Y, then (last 40%) down to the release height:
   Y's highest keypoint plus half of X's height (X's highest keypoint above the lowest keypoint
   of the scene, which stands in for the table), plus 1 cm.
 
@@ -39,6 +41,8 @@ from rewards.vlm.registry import register_backend
 from rewards.vlm.schema import RewardRequest, StageRequest
 
 HOVER_M = 0.10  # hover height above the release point during transport, metres
+APPROACH_M = 0.03  # fingertips above the object's top while not yet over it, metres
+FUNNEL_M = 0.02  # horizontal distance to the grasp point inside which the descent starts, metres
 CLEARANCE_M = 0.01  # released object's bottom above the destination's top, metres
 # Closed fingers read ~0.48 around a 4 cm cube and ~0 around nothing (sim.robot.gripper_opening).
 EMPTY_GRIP_OPENING = 0.25
@@ -61,6 +65,22 @@ def stage{n}_guidance(keypoints, action_sequence):
     target_pos = keypoints[target_idx].mean(dim=0){offset}
     dists = torch.norm(action_sequence - target_pos, dim=-1)
     reward = -(dists ** 2 * weights).sum(dim=1)
+    return reward.mean()
+"""
+
+_GRASP = """\
+def stage{n}_guidance(keypoints, action_sequence):
+    # {comment}
+{weights}
+    target_idx = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
+    grasp_pos = keypoints[target_idx].mean(dim=0){offset}
+    xy_dist = torch.norm(action_sequence[..., :2] - grasp_pos[:2], dim=-1)
+    # height target: {lift:.3f} m above the grasp point (clear of the object's top) until the
+    # gripper is over it, then down; gated on a detached distance so the gate never pushes
+    # the gripper sideways
+    over = torch.clamp(xy_dist.detach() / {funnel:.3f}, max=1.0) ** 2
+    z_dist = torch.abs(action_sequence[..., 2] - (grasp_pos[2] + {lift:.3f} * over))
+    reward = -((xy_dist ** 2 + z_dist ** 2) * weights).sum(dim=1)
     return reward.mean()
 """
 
@@ -113,7 +133,8 @@ def place_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
     lowest = float(kp[:, 2].min())  # stands in for the table
     # the gripper holds the object about half-way up: half its visible height above the table
     grasp_height = float(np.clip((kp[src, 2].max() - lowest) / 2, 0.01, 0.10))
-    _, grasp_offset = _centre_offset(kp, src, request.centres.get(parsed.target))
+    grasp_centre, grasp_offset = _centre_offset(kp, src, request.centres.get(parsed.target))
+    lift = float(kp[src, 2].max()) - grasp_centre[2] + APPROACH_M
     dest_centre, dest_offset = _centre_offset(kp, dst, request.centres.get(parsed.destination))
     dz_low = float(kp[dst, 2].max()) + grasp_height + CLEARANCE_M - dest_centre[2]
     return (
@@ -121,8 +142,9 @@ def place_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
         f"# Stage 1: Move the gripper to grasp the {parsed.target}\n"
         f"# Stage 2: Carry the {parsed.target} above the {parsed.destination} and lower it onto it\n\n"
         "num_stages = 2\n\n"
-        + _APPROACH.format(n=1, comment=f"grasp: pull the trajectory to the centre of the {parsed.target}",
-                           weights=_WEIGHTS.format(late=0.7), idx=src, offset=grasp_offset)
+        + _GRASP.format(n=1, comment=f"grasp: over the centre of the {parsed.target}, then down to it",
+                        weights=_WEIGHTS.format(late=0.7), idx=src, offset=grasp_offset, lift=lift,
+                        funnel=FUNNEL_M)
         + "\n"
         + _PLACE.format(n=2, comment=f"place: xy over the {parsed.destination}, hover, then lower",
                         weights=_WEIGHTS.format(late=0.6), idx=dst, offset=dest_offset, dz_low=dz_low,

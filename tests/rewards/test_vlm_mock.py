@@ -167,6 +167,22 @@ def test_grasp_and_place_aim_at_the_estimated_centres_when_the_request_has_them(
     assert r[0] > r[1]
 
 
+def test_grasp_reward_comes_over_the_cube_before_descending(vlm):
+    resp = vlm.generate_rewards(request("put the red cube on the green plate"))
+    kp = torch.tensor(KEYPOINTS, dtype=torch.float64)
+    red = kp[[i for i, lab in enumerate(LABELS) if lab == "red cube"]].mean(0)  # no centres: the mean
+    home, above = (0.35, 0.0, 0.25), (red[0].item(), red[1].item(), red[2].item() + 0.05)
+    over_then_down = torch.cat([line(home, above, 9), line(above, red.tolist(), 7)])
+    diagonal = line(home, red.tolist())  # arrives low and from the side: knocks the cube away
+    r = resp.program.reward(1, kp, torch.stack([over_then_down, diagonal]))
+    assert r[0] > r[1]
+    # beside the cube at its height: pushed up and towards it, never away
+    beside = (red + torch.tensor([0.04, 0.0, 0.0], dtype=torch.float64)).expand(HORIZON, 3)[None].clone()
+    beside.requires_grad_(True)
+    resp.program.reward(1, kp, beside).sum().backward()
+    assert (beside.grad[..., 2] > 0).all() and (beside.grad[..., 0] < 0).all()
+
+
 def test_mock_is_deterministic(vlm):
     a = vlm.generate_rewards(request("stack the red cube on top of the blue cube"))
     b = make_vlm(VLMConfig()).generate_rewards(request("stack the red cube on top of the blue cube"))
