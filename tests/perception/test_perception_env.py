@@ -71,7 +71,7 @@ def test_perceive_env_covers_every_object_within_1cm(env, segmenter):
 
 @pytest.mark.parametrize("perturbation", ["none", "position"])
 def test_object_centres_lie_within_1cm_of_the_true_centres(perturbation):
-    # keypoints sit on the faces the front camera sees (a cube's ~2.5 cm from its centre); the
+    # keypoints sit on the faces the front camera sees (a cube's ~2.6 cm from its centre); the
     # estimated centres are what a grasp and a place aim at
     for seed in (1000, 1001, 1002):
         e = sim.make_env("place_cube", perturbation, seed)
