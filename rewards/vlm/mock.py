@@ -62,7 +62,7 @@ def stage{n}_guidance(keypoints, action_sequence):
     # {comment}
 {weights}
     target_idx = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
-    target_pos = keypoints[target_idx].mean(dim=0){offset}
+    target_pos = keypoints[target_idx].mean(dim=0)
     dists = torch.norm(action_sequence - target_pos, dim=-1)
     reward = -(dists ** 2 * weights).sum(dim=1)
     return reward.mean()
@@ -123,7 +123,7 @@ def touch_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
         f"# Stage 1: Move the gripper to touch the {parsed.target}\n\n"
         "num_stages = 1\n\n"
         + _APPROACH.format(n=1, comment=f"pull the trajectory to the centre of the {parsed.target}",
-                           weights=_WEIGHTS.format(late=0.7), idx=idx, offset="")
+                           weights=_WEIGHTS.format(late=0.7), idx=idx)
     )
 
 
