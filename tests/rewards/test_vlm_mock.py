@@ -171,10 +171,12 @@ def test_grasp_reward_comes_over_the_cube_before_descending(vlm):
     resp = vlm.generate_rewards(request("put the red cube on the green plate"))
     kp = torch.tensor(KEYPOINTS, dtype=torch.float64)
     red = kp[[i for i, lab in enumerate(LABELS) if lab == "red cube"]].mean(0)  # no centres: the mean
-    home, above = (0.35, 0.0, 0.25), (red[0].item(), red[1].item(), red[2].item() + 0.05)
-    over_then_down = torch.cat([line(home, above, 9), line(above, red.tolist(), 7)])
-    diagonal = line(home, red.tolist())  # arrives low and from the side: knocks the cube away
-    r = resp.program.reward(1, kp, torch.stack([over_then_down, diagonal]))
+    x, y, z = red.tolist()
+    # both start 10 cm in front of the cube; one at its height, one 5 cm higher
+    over_then_down = torch.cat([line((x - 0.10, y, z + 0.05), (x, y, z + 0.05), 9),
+                                line((x, y, z + 0.05), (x, y, z), 7)])
+    from_the_side = line((x - 0.10, y, z), (x, y, z))  # closer all along, but knocks the cube away
+    r = resp.program.reward(1, kp, torch.stack([over_then_down, from_the_side]))
     assert r[0] > r[1]
     # beside the cube at its height: pushed up and towards it, never away
     beside = (red + torch.tensor([0.04, 0.0, 0.0], dtype=torch.float64)).expand(HORIZON, 3)[None].clone()
