@@ -44,7 +44,7 @@ def object_centre(points: np.ndarray, percentile: float) -> np.ndarray:
     percentiles of an object's fused points (N, 3) along each world axis.
 
     Keypoints are observed surface points, so they sit on the faces a camera sees (a cube's
-    keypoint is ~2 cm in front of and above its centre from the front camera). The box of the
+    keypoint is ~2.6 cm from its centre, towards the front camera and up). The box of the
     points spans the object wherever a camera sees it end to end (a top face seen whole, a
     front face down to the table), so its centre lies inside the object, near its true centre;
     the percentiles drop stray mask-edge pixels.
