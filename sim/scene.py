@@ -245,6 +245,12 @@ def build_spec(scene: SceneSpec) -> mujoco.MjSpec:
     return spec
 
 
+# contact parameters of objects: sliding and torsional friction (condim 4) on what the fingers
+# grip; plates only ever support a cube
+_GRIPPABLE_SURFACE = dict(condim=4, friction=[1.0, 0.01, 0.0005])
+_PLATE_SURFACE = dict(friction=[1.0, 0.005, 0.0001])
+
+
 def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, place: Placement) -> None:
     pos = [place.x, place.y, obj.rest_height]
     body = spec.worldbody.add_body(name=obj.body, pos=pos, quat=list(yaw_quat(place.yaw)))
@@ -255,8 +261,8 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, place: Placement) -> None:
         conaffinity=WORLD_CONAFFINITY, mass=obj.mass,
     )
     if obj.shape == "box":
-        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[CUBE_SIZE / 2] * 3, condim=4,
-                      friction=[1.0, 0.01, 0.0005], **common)
+        body.add_geom(type=mujoco.mjtGeom.mjGEOM_BOX, size=[CUBE_SIZE / 2] * 3, **_GRIPPABLE_SURFACE,
+                      **common)
         return
     # Plates are a 48-sided prism mesh, not a cylinder geom: MuJoCo 4.0.1's multi-point box-
     # cylinder collision reports phantom contacts ~9 cm deep when a tilted cube lands on the
@@ -266,6 +272,5 @@ def _add_object(spec: mujoco.MjSpec, obj: ObjectSpec, place: Placement) -> None:
     asset = spec.add_mesh(name=f"{obj.body}_mesh", uservert=mesh.vertices.ravel().tolist(),
                           userface=mesh.faces.ravel().tolist())
     asset.inertia = mujoco.mjtMeshInertia.mjMESH_INERTIA_CONVEX
-    surface = (dict(friction=[1.0, 0.005, 0.0001]) if obj.shape == "plate"
-               else dict(condim=4, friction=[1.0, 0.01, 0.0005]))
+    surface = _PLATE_SURFACE if obj.shape == "plate" else _GRIPPABLE_SURFACE
     body.add_geom(type=mujoco.mjtGeom.mjGEOM_MESH, meshname=asset.name, **surface, **common)

@@ -13,9 +13,9 @@ format (``num_stages``, ``stageN_guidance(keypoints, action_sequence)`` returnin
   around X, not on the face its keypoints sit on) and the height to 3 cm above X's top while
   the gripper is more than 2 cm away horizontally, falling quadratically to the centre as it
   comes over X (a descent beside X knocks it away); stage 2 pulls the xy position to Y's
-  estimated centre at every point and the height first to a hover point above Y, then (last 40%) down to the release height:
-  Y's highest keypoint plus half of X's height (X's highest keypoint above the lowest keypoint
-  of the scene, which stands in for the table), plus 1 cm.
+  estimated centre at every point and the height first to a hover point above Y, then (last
+  40%) down to the release height: Y's highest keypoint plus half of X's height (X's highest
+  keypoint above the lowest keypoint of the scene, which stands in for the table), plus 1 cm.
 
 Stage queries are answered from the request: ``reward_low`` -> reinforce the stage;
 ``reward_high`` on a grasp stage -> keep it with guidance off (the policy closes the gripper);
@@ -132,9 +132,10 @@ def place_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
     src, dst = _indices(request.labels, parsed.target), _indices(request.labels, parsed.destination)
     lowest = float(kp[:, 2].min())  # stands in for the table
     # the gripper holds the object about half-way up: half its visible height above the table
-    grasp_height = float(np.clip((kp[src, 2].max() - lowest) / 2, 0.01, 0.10))
+    src_top = float(kp[src, 2].max())
+    grasp_height = float(np.clip((src_top - lowest) / 2, 0.01, 0.10))
     grasp_centre, grasp_offset = _centre_offset(kp, src, request.centres.get(parsed.target))
-    lift = float(kp[src, 2].max()) - grasp_centre[2] + APPROACH_M
+    lift = src_top - grasp_centre[2] + APPROACH_M
     dest_centre, dest_offset = _centre_offset(kp, dst, request.centres.get(parsed.destination))
     dz_low = float(kp[dst, 2].max()) + grasp_height + CLEARANCE_M - dest_centre[2]
     return (

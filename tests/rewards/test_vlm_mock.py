@@ -140,6 +140,10 @@ def test_place_rewards_grasp_then_lower_onto_the_plate(vlm):
     assert abs(best - (0.008 + 0.016 + 0.01)) <= 0.0026
 
 
+def _keypoint_mean(kp: torch.Tensor, name: str) -> torch.Tensor:
+    return kp[[i for i, lab in enumerate(LABELS) if lab == name]].mean(0)
+
+
 def _still(point) -> torch.Tensor:
     return torch.tensor(point, dtype=torch.float64).expand(HORIZON, 3)
 
@@ -152,14 +156,14 @@ def test_grasp_and_place_aim_at_the_estimated_centres_when_the_request_has_them(
     without = vlm.generate_rewards(request(text))
     assert "to the estimated centre" in with_centres.source and "estimated" not in without.source
     kp = torch.tensor(KEYPOINTS, dtype=torch.float64)
-    red_mean = kp[[i for i, lab in enumerate(LABELS) if lab == "red cube"]].mean(0)
+    red_mean = _keypoint_mean(kp, "red cube")
     at_centre, at_mean = _still(centres["red cube"]), red_mean.expand(HORIZON, 3)
     r = with_centres.program.reward(1, kp, torch.stack([at_centre, at_mean]))
     assert r[0].item() == pytest.approx(0.0, abs=1e-7) and r[1] < r[0]  # offsets print to 0.1 mm
     r = without.program.reward(1, kp, torch.stack([at_centre, at_mean]))
     assert r[1].item() == pytest.approx(0.0, abs=1e-12) and r[0] < r[1]
     # stage 2: over the plate's centre estimate beats over its keypoint mean (same heights)
-    plate_mean = kp[[i for i, lab in enumerate(LABELS) if lab == "green plate"]].mean(0)
+    plate_mean = _keypoint_mean(kp, "green plate")
     traj = torch.empty(2, HORIZON, 3, dtype=torch.float64)
     traj[0, :, :2], traj[1, :, :2] = torch.tensor(centres["green plate"][:2]), plate_mean[:2]
     traj[..., 2] = 0.05
@@ -170,7 +174,7 @@ def test_grasp_and_place_aim_at_the_estimated_centres_when_the_request_has_them(
 def test_grasp_reward_comes_over_the_cube_before_descending(vlm):
     resp = vlm.generate_rewards(request("put the red cube on the green plate"))
     kp = torch.tensor(KEYPOINTS, dtype=torch.float64)
-    red = kp[[i for i, lab in enumerate(LABELS) if lab == "red cube"]].mean(0)  # no centres: the mean
+    red = _keypoint_mean(kp, "red cube")  # no centres: the grasp aims at the mean
     x, y, z = red.tolist()
     # both start 10 cm in front of the cube; one at its height, one 5 cm higher
     over_then_down = torch.cat([line((x - 0.10, y, z + 0.05), (x, y, z + 0.05), 9),
