@@ -28,17 +28,22 @@ progress. The first chunk of a stage uses ``λ_max · sigmoid(slope · offset)``
 Stage switching (Eq. 9 as a Schmitt trigger on ``ρ``, Appendix B.3): a latch that goes *high*
 when ``ρ > r_high`` and back *low* only when ``ρ < r_low``; each flip is a trigger
 (``"reward_high"``, ``"reward_low"``), and so is every change of the gripper between open and
-closed (``"gripper"``). On a trigger the ``stage_query`` callback (the VLM's stage-switch prompt)
+closed (``"gripper"``), and so is a closed gripper whose fingers, apart around an object
+(opening ``≥ held_opening``), come together: the object slipped out (``"object_lost"``). On a
+trigger the ``stage_query`` callback (the VLM's stage-switch prompt)
 answers advance / maintain / reinforce and whether guidance stays on; at most
 ``max_vlm_queries`` are asked per episode. Without a callback, after the budget is spent, or
 when the callback raises, Eq. 9 decides by itself: ``reward_high`` and "gripper closed" advance,
-``reward_low`` reinforces, "gripper opened" maintains. ``switching="single"`` (the ablation) uses
+``reward_low`` reinforces, ``object_lost`` reinforces the stage before (the one that picked the
+object up), "gripper opened" maintains. ``switching="single"`` (the ablation) uses
 one threshold: every crossing of ``single_threshold`` in either direction is a trigger.
 
 Decisions: *advance* moves to the next stage (past the last one the episode's stages are done:
 ``stage = 0``, guidance off), re-baselines ``R_base`` on the next chunk and resets the latch;
 *reinforce* stays (or returns to the stage the decision names), re-baselines and resets the
 latch so λ is strong again; *maintain* keeps everything. ``guidance_on = False`` makes λ = 0.
+A *reinforce* on a gripper trigger (a grasp that closed on nothing, an object lost) also asks
+the next chunks to open the gripper (``reopen``) until it is seen open, so the grasp is retried.
 """
 
 from __future__ import annotations
@@ -52,7 +57,7 @@ from typing import Any, Literal
 logger = logging.getLogger(__name__)
 
 Switching = Literal["schmitt", "single"]
-TRIGGERS = ("reward_high", "reward_low", "gripper")
+TRIGGERS = ("reward_high", "reward_low", "gripper", "object_lost")
 ACTIONS = ("advance", "maintain", "reinforce")
 
 
@@ -224,6 +229,7 @@ class StageController:
         self._base: float | None = None
         self._latch = False  # Schmitt output (high) / single-threshold side (above)
         self._gripper_opening: float | None = None  # last observed gripper value
+        self._reopen = False  # a missed grasp or lost object is being retried; see ``reopen``
         self._progress: float | None = None
         self._chunks = 0
 
@@ -260,6 +266,15 @@ class StageController:
                 and (rho is None or rho < self.cfg.release_progress))
 
     @property
+    def reopen(self) -> bool:
+        """Whether the next chunk should open the gripper (``vls.steering.grasp_hold``): the
+        stage decision on a gripper trigger (closed on nothing, or an object lost) was to retry
+        (*reinforce*) and the fingers are still shut on nothing. A frozen policy that closed its
+        gripper tends to stay in its carrying mode and never opens it again by itself."""
+        return (not self.done and self._reopen and bool(self._gripper_closed)
+                and self._gripper_opening < self.cfg.held_opening)
+
+    @property
     def _gripper_closed(self) -> bool | None:
         """The last observed gripper value below ``gripper_threshold``; None before any."""
         if self._gripper_opening is None:
@@ -276,11 +291,16 @@ class StageController:
         reward = None if reward is None or not math.isfinite(float(reward)) else float(reward)
         triggers: list[tuple[str, str]] = []
         if gripper is not None:
-            was_closed = self._gripper_closed
+            was_closed, was_opening = self._gripper_closed, self._gripper_opening
             self._gripper_opening = float(gripper)
             closed = self._gripper_closed
+            if not closed:
+                self._reopen = False
             if self.cfg.gripper_trigger and was_closed is not None and closed != was_closed:
                 triggers.append(("gripper", "gripper closed" if closed else "gripper opened"))
+            elif (self.cfg.gripper_trigger and was_closed and closed
+                  and was_opening >= self.cfg.held_opening > self._gripper_opening):
+                triggers.append(("object_lost", "the closed gripper lost the object it held"))
         if reward is not None and not self.done:
             if self._base is None:
                 self._base = reward
@@ -294,6 +314,8 @@ class StageController:
             trigger, reason = triggers[0]  # a gripper event outranks a reward crossing
             decision, source = self._decide(trigger, reason, reward)
             self._apply(decision)
+            if decision.action == "reinforce" and trigger in ("gripper", "object_lost"):
+                self._reopen = self.stage != 0
         self.trace.append({
             "chunk": self._chunks, "stage": stage_before, "reward": reward,
             "progress": rho_observed,
@@ -350,6 +372,9 @@ class StageController:
             return StageDecision("advance", guidance_on=True, evidence=f"Eq. 9: {reason}")
         if trigger == "reward_low":
             return StageDecision("reinforce", guidance_on=True, evidence=f"Eq. 9: {reason}")
+        if trigger == "object_lost":  # back to the stage before, which picked the object up
+            return StageDecision("reinforce", guidance_on=True, stage=max(self.stage - 1, 1),
+                                 evidence=f"Eq. 9: {reason}")
         return StageDecision("maintain", guidance_on=self.guidance_on, evidence=f"Eq. 9: {reason}")
 
     def _apply(self, d: StageDecision) -> None:
@@ -370,6 +395,7 @@ class StageController:
 
     def _switch(self, stage: int) -> None:
         self.stage = stage
+        self._reopen = False
         self._rebase()
         if stage == 0:
             self.guidance_on = False

@@ -80,7 +80,7 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
     from vls.controller import StageController
     from vls.runner import (
         Parts,
-        grasp_hold_weight,
+        grasp_hold_for,
         sample_chunk,
         selected_trajectory,
         stage_request,
@@ -153,15 +153,16 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
         lam = controller.lam if controller else 0.0
         score_stage = stage or (program.num_stages if steered else 0)
         obs = {k: np.asarray(v) for k, v in c["obs"].items()}
-        hold = grasp_hold_weight(steer_cfg, controller)
+        hold, hold_goal = grasp_hold_for(steer_cfg, controller)
         res, ms = sample_chunk(policy, adapter, program if steered else None, kp_t, obs, score_stage, lam,
-                               steer_cfg if steered else base_cfg, int(c["seed"]), cfg.device, hold)
+                               steer_cfg if steered else base_cfg, int(c["seed"]), cfg.device, hold, hold_goal)
         chunk = res.chunk.detach().cpu().numpy().astype(np.float64)
         recorded = np.asarray(c["chunk"], np.float64)
         diff = _max_abs(chunk, recorded)
         max_diff = max(max_diff, diff)
         same_ctrl = (stage == int(c["stage"]) and float(lam) == float(c["lam"])
-                     and hold == float(c.get("grasp_hold", 0.0)))
+                     and hold == float(c.get("grasp_hold", 0.0))
+                     and (hold == 0.0 or hold_goal == c.get("grasp_goal", "closed")))
         controller_identical &= same_ctrl
         row = {"index": int(c["index"]), "step": int(c["step"]), "max_abs_action_diff": diff,
                "stage": stage, "recorded_stage": int(c["stage"]), "lam": float(lam),

@@ -27,7 +27,7 @@ import statistics
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -36,6 +36,9 @@ from rewards.vlm.config import VLMConfig
 from vls.config import build_config, from_dict, load_yaml, save_config, to_dict
 from vls.controller import ControllerConfig
 from vls.steering.config import SteeringConfig
+
+if TYPE_CHECKING:
+    from vls.steering.grasp_hold import GripperGoal
 
 logger = logging.getLogger(__name__)
 
@@ -248,11 +251,12 @@ def uses_rewards(steering: SteeringConfig) -> bool:
 
 
 def sample_chunk(policy, adapter, program, kp_t, obs: dict, stage: int, lam: float, steer_cfg: SteeringConfig,
-                 seed: int, device: str, hold: float = 0.0):
+                 seed: int, device: str, hold: float = 0.0, hold_goal: GripperGoal = "closed"):
     """One chunk from observation ``obs``: steered by ``program``'s stage ``stage`` reward when a
     program is given, else the frozen policy alone. Returns (SteeringResult, milliseconds).
 
-    hold: weight of the grasp-hold reward added to the stage reward (``grasp_hold_weight``).
+    hold, hold_goal: weight and goal of the grasp-hold reward added to the stage reward
+    (``grasp_hold_for``).
     The generator is seeded with ``seed`` on ``device``: the same inputs give the same chunk.
     """
     import torch
@@ -265,7 +269,7 @@ def sample_chunk(policy, adapter, program, kp_t, obs: dict, stage: int, lam: flo
         def reward_fn(traj):
             return program.reward(stage, kp_t, traj)
         if hold > 0:
-            action_reward = grasp_hold_reward(hold)
+            action_reward = grasp_hold_reward(hold, hold_goal)
     gen = torch.Generator(device=device).manual_seed(int(seed))
     t0 = time.perf_counter()
     cond = policy.encode(obs)
@@ -274,10 +278,16 @@ def sample_chunk(policy, adapter, program, kp_t, obs: dict, stage: int, lam: flo
     return res, 1000.0 * (time.perf_counter() - t0)
 
 
-def grasp_hold_weight(steer_cfg: SteeringConfig, controller) -> float:
-    """Grasp-hold weight for the next chunk: ``steering.grasp_hold`` while the controller wants
-    the gripper kept closed (``StageController.keep_closed``), else 0 (also without a controller)."""
-    return steer_cfg.grasp_hold if controller is not None and controller.keep_closed else 0.0
+def grasp_hold_for(steer_cfg: SteeringConfig, controller) -> tuple[float, GripperGoal]:
+    """(weight, goal) of the grasp-hold reward for the next chunk: ``steering.grasp_hold`` with
+    goal "closed" while the controller wants the gripper kept closed (``keep_closed``), "open"
+    while it wants it reopened for a new grasp (``reopen``), else weight 0 (also without a
+    controller)."""
+    if controller is not None and controller.keep_closed:
+        return steer_cfg.grasp_hold, "closed"
+    if controller is not None and controller.reopen:
+        return steer_cfg.grasp_hold, "open"
+    return 0.0, "closed"
 
 
 def stage_request(instruction: str, stage_names: list[str], q, labels, annotated, image):
@@ -414,9 +424,9 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
         lam = controller.lam if controller else 0.0
         score_stage = stage or (program.num_stages if steered else 0)
         seed_c = chunk_seed(seed, chunk_i)
-        hold = grasp_hold_weight(steer_cfg, controller)
+        hold, hold_goal = grasp_hold_for(steer_cfg, controller)
         res, ms = sample_chunk(policy, adapter, program, kp_t, obs, score_stage, lam,
-                               steer_cfg if steered else base_cfg, seed_c, device, hold)
+                               steer_cfg if steered else base_cfg, seed_c, device, hold, hold_goal)
         chunk_ms.append(ms)
         chunk = _np(res.chunk).astype(np.float64)
         traj = selected_trajectory(res, adapter)
@@ -424,7 +434,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
             stages_seen.append(stage)
         rec.add_chunk({
             "index": chunk_i, "step": step, "seed": seed_c, "stage": stage, "score_stage": score_stage,
-            "lam": float(lam), "grasp_hold": hold, "steered": steered, "obs": {k: np.asarray(v) for k, v in obs.items()},
+            "lam": float(lam), "grasp_hold": hold, "grasp_goal": hold_goal, "steered": steered, "obs": {k: np.asarray(v) for k, v in obs.items()},
             "chunk": chunk, "particles": _np(res.particles), "best_index": int(res.best_index),
             "rewards": _np(res.rewards), "weights": _np(res.weights),
             "traj": None if res.traj is None else _np(res.traj), "selected_traj": traj,

@@ -22,11 +22,14 @@ Stage queries are answered from the request: ``reward_low`` -> reinforce the sta
 ``reward_high`` elsewhere -> advance if a next stage exists, else guidance off;
 gripper closed on a grasp stage -> advance, unless the measured finger opening is below
 ``EMPTY_GRIP_OPENING`` (the fingers met each other, not the object: the grasp missed) -> stay on
-the stage and keep steering; gripper opened on the last (placing) stage -> done, guidance off.
-The mock cannot see where the object landed, and its keypoints come from the first frame, so a
-second grasp could not be steered to a dropped object anyway; an early release is prevented
-upstream instead (the controller's grasp hold, ``vls.steering.grasp_hold``). Sending the arm
-back to the object's first position after a release on the plate would sweep it off again.
+the stage and keep steering; ``object_lost`` (the closed fingers came together on a later
+stage) -> reinforce the latest grasp stage; in both cases the controller then opens the gripper
+for a new grasp. Gripper opened on the last (placing) stage -> done, guidance off.
+The mock cannot see where the object landed, and its keypoints come from the first frame: a
+new grasp is steered to where the object first stood, which is right for a grasp that closed
+beside it and wrong for an object thrown away. An early release is prevented upstream (the
+controller's grasp hold, ``vls.steering.grasp_hold``); sending the arm back to the object's
+first position after a release on the plate would sweep it off again.
 """
 
 from __future__ import annotations
@@ -165,6 +168,9 @@ def decide_stage(request: StageRequest) -> tuple[int, bool, str, str]:
               and request.gripper_opening < EMPTY_GRIP_OPENING)
     if request.trigger == "reward_low":
         return s, True, "reinforce", f"the reward of stage {s} dropped; steer toward its target again"
+    if request.trigger == "object_lost":
+        back = max((i for i in range(1, s + 1) if _GRASP_WORDS.search(request.stages[i - 1])), default=s)
+        return back, True, "reinforce", f"the fingers shut on nothing; grasp the object again (stage {back})"
     if request.trigger == "reward_high":
         if missed:
             return s, True, "maintain", "the fingers are shut on nothing; keep steering to the object"

@@ -144,7 +144,7 @@ def parse_stage_decision(reply: str, current_stage: int, num_stages: int, trigge
     elif stated in ("maintain", "reinforce"):
         action = stated
     else:
-        action = "reinforce" if trigger == "reward_low" else "maintain"
+        action = "reinforce" if trigger in ("reward_low", "object_lost") else "maintain"
     if stated is not None and stated != action:
         logger.debug("stage reply says %r but stage %d vs current %d means %r", stated, stage,
                      current_stage, action)

@@ -111,6 +111,8 @@ def trigger_text(request: StageRequest) -> str:
         return f"reward rose above the upper threshold{reward}"
     if request.trigger == "reward_low":
         return f"reward fell below the lower threshold{reward}"
+    if request.trigger == "object_lost":
+        return "object lost: the closed fingers came together"
     if request.gripper_closed is None:
         return "gripper changed state"
     return "gripper closed" if request.gripper_closed else "gripper opened"

@@ -14,8 +14,8 @@ import numpy as np
 if TYPE_CHECKING:  # the sandbox's program type; imported lazily at run time
     from rewards import RewardProgram
 
-Trigger = Literal["reward_high", "reward_low", "gripper"]
-TRIGGERS: tuple[str, ...] = ("reward_high", "reward_low", "gripper")
+Trigger = Literal["reward_high", "reward_low", "gripper", "object_lost"]
+TRIGGERS: tuple[str, ...] = ("reward_high", "reward_low", "gripper", "object_lost")
 Action = Literal["advance", "maintain", "reinforce"]
 ACTIONS: tuple[str, ...] = ("advance", "maintain", "reinforce")
 
@@ -117,7 +117,8 @@ class StageRequest:
     stages: (S,) stage descriptions, stage 1 first.
     current_stage: 1..S, the stage the controller is on now.
     trigger: "reward_high" (normalized reward rose above the upper threshold), "reward_low"
-        (fell below the lower one) or "gripper" (the gripper changed state).
+        (fell below the lower one), "gripper" (the gripper changed state) or "object_lost" (the
+        closed gripper's fingers, apart around an object, came together: it slipped out).
     normalized_reward: current stage's normalized reward in [0, 1], or None.
     gripper_closed: the gripper state after the trigger (True closed), or None if unknown.
     gripper_opening: the measured finger opening after the trigger in [0, 1] (0 shut .. 1 wide

@@ -233,6 +233,10 @@ def stage(trigger, current, stages=("Move the gripper to grasp the red cube", "C
     (stage("reward_high", 1, stages=("move above the plate", "lower onto it")), ("advance", 2, True, False)),
     (stage("reward_high", 1, stages=("touch the red cube",)), ("maintain", 1, False, False)),
     (stage("gripper", 1, stages=("touch the red cube",)), ("maintain", 1, True, False)),
+    (stage("object_lost", 2, closed=True, opening=0.01), ("reinforce", 1, True, False)),  # grasp again
+    (stage("object_lost", 3, closed=True, opening=0.01,  # back to the latest grasp stage
+           stages=("grasp the red cube", "grasp the blue cube", "stack them")), ("reinforce", 2, True, False)),
+    (stage("object_lost", 2, closed=True, opening=0.01, stages=("lift", "carry")), ("reinforce", 2, True, False)),
 ])
 def test_mock_stage_answers(vlm, req, expected):
     d = vlm.stage_query(req)

@@ -126,6 +126,7 @@ def test_stage_decision_markdown_and_fence_tolerated():
 def test_stage_decision_same_stage_low_reward_is_reinforce():
     d = parse_stage_decision("stage 1\nguidance: yes", 1, 2, "reward_low")
     assert d.action == "reinforce"
+    assert parse_stage_decision("stage 2\nguidance: yes", 2, 2, "object_lost").action == "reinforce"
     d = parse_stage_decision("stage 1\nguidance: yes\ndecision: reinforce", 1, 2, "reward_high")
     assert d.action == "reinforce"
     # going back to an earlier stage (object dropped) is a reinforce of that stage
@@ -188,6 +189,10 @@ def test_stage_prompt_trigger_words_and_images():
     assert "reward fell below the lower threshold (normalized reward 0.10)" in text
     assert "Gripper: unknown" in text
     assert "No images are attached" in text and "(not given)" in text
+    lost = render_stage_prompt(StageRequest("x", ["grasp a", "carry a"], 2, "object_lost",
+                                            gripper_closed=True, gripper_opening=0.01))
+    assert "Trigger: object lost: the closed fingers came together" in lost
+    assert '- "object lost": the gripper stayed closed' in lost
     with pytest.raises(ValueError, match="gripper_opening must lie in"):
         StageRequest("x", ["a"], 1, "gripper", gripper_closed=True, gripper_opening=1.5)
 

@@ -127,6 +127,57 @@ def test_gripper_events_trigger_and_guidance_off_gives_zero_lambda():
     assert rec.queries[-1].reason == "gripper opened" and ctrl.stage == 2 and ctrl.lam > 0
 
 
+def test_fingers_that_come_together_on_a_held_object_trigger_object_lost():
+    rec = Recorder(lambda q: StageDecision("reinforce", stage=1) if q.trigger == "object_lost"
+                   else StageDecision("advance") if q.reason == "gripper closed" else StageDecision("maintain"))
+    ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=10.0, stage_query=rec)
+    ctrl.observe(BASE, gripper=1.0)
+    ctrl.observe(reward_at(0.5), gripper=0.48)    # closed around the cube: advance to stage 2
+    ctrl.observe(BASE, gripper=0.45)              # still held: the fingers settle, no event
+    assert [q.trigger for q in rec.queries] == ["gripper"] and ctrl.stage == 2
+    assert not ctrl.reopen
+    ctrl.observe(reward_at(0.3), gripper=0.01)    # the cube slipped out
+    lost = rec.queries[-1]
+    assert lost.trigger == "object_lost" and lost.gripper_closed and lost.current_stage == 2
+    assert ctrl.stage == 1 and ctrl.reopen and not ctrl.keep_closed
+    ctrl.observe(BASE, gripper=0.01)              # still shut: keep asking to open, no new event
+    assert len(rec.queries) == 2 and ctrl.reopen
+    ctrl.observe(BASE, gripper=0.9)               # opened: "gripper opened", reopen is over
+    assert rec.queries[-1].reason == "gripper opened" and ctrl.stage == 1 and not ctrl.reopen
+    ctrl.observe(BASE, gripper=0.02)              # shut on nothing again: the answer (advance) decides
+    assert rec.queries[-1].trigger == "gripper" and ctrl.stage == 2 and not ctrl.reopen
+
+
+def test_reopen_follows_a_retry_decision_on_a_missed_grasp_only():
+    def answer(action):
+        ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=10.0,
+                               stage_query=Recorder(StageDecision(action)))
+        ctrl.observe(BASE, gripper=1.0)
+        ctrl.observe(reward_at(0.5), gripper=0.02)  # closed on nothing
+        return ctrl
+
+    assert answer("reinforce").reopen and answer("reinforce").stage == 1
+    assert not answer("maintain").reopen
+    empty_touch = StageController(ControllerConfig(), num_stages=1, lambda_max=10.0,
+                                  stage_query=Recorder(StageDecision("reinforce")))
+    empty_touch.observe(BASE, gripper=0.02)        # closed from the start: no gripper event
+    empty_touch.observe(reward_at(0.9))            # a reward trigger answered reinforce
+    assert empty_touch.queries_used == 1 and empty_touch.trace[-1]["decision"]["action"] == "reinforce"
+    assert not empty_touch.reopen                  # not a grasp retry: the fingers stay as they are
+
+
+def test_eq9_sends_a_lost_object_back_to_the_stage_before():
+    ctrl = StageController(ControllerConfig(), num_stages=3, lambda_max=1.0)
+    ctrl.observe(BASE, gripper=1.0)
+    ctrl.observe(reward_at(0.2), gripper=0.48)   # gripper closed -> Eq. 9 advances
+    ctrl.observe(BASE, gripper=0.48)              # stage 2's base
+    ctrl.observe(reward_at(0.95), gripper=0.48)  # reward high -> advances again
+    assert ctrl.stage == 3
+    ctrl.observe(BASE, gripper=0.0)
+    assert ctrl.trace[-1]["triggers"] == ["the closed gripper lost the object it held"]
+    assert ctrl.stage == 2 and ctrl.reopen and ctrl.trace[-1]["decided_by"] == "fallback"
+
+
 def test_reinforce_rebases_and_restores_strong_guidance():
     rec = Recorder({"action": "reinforce", "guidance_on": True})
     ctrl = StageController(ControllerConfig(), num_stages=1, lambda_max=10.0, stage_query=rec)

@@ -4,8 +4,8 @@ and the controller state that switches it on."""
 import pytest
 import torch
 
-from vls.controller import ControllerConfig, StageController
-from vls.runner import grasp_hold_weight
+from vls.controller import ControllerConfig, StageController, StageDecision
+from vls.runner import grasp_hold_for
 from vls.steering import SteeringConfig, steer
 from vls.steering.grasp_hold import grasp_hold_reward
 from vls.steering.toy import GaussianMixturePolicy, PlanarTrajectory
@@ -43,6 +43,52 @@ def test_hold_reward_is_minus_weight_times_the_mean_positive_opening():
         grasp_hold_reward(-1.0)
 
 
+def test_open_goal_mirrors_the_hold_reward():
+    a = torch.zeros(3, 4, 8, requires_grad=True)
+    with torch.no_grad():
+        a[1, :, -1] = 1.0        # open: costs nothing
+        a[2, :2, -1] = -1.0      # past "closed": costs more, keeps its gradient
+        a[2, 2:, -1] = 2.0       # past "open": nothing
+    r = grasp_hold_reward(0.05, "open")(a)
+    assert torch.allclose(r, torch.tensor([-0.05, 0.0, -0.05]))
+    (grad,) = torch.autograd.grad(r.sum(), a)
+    assert torch.allclose(grad[2, :, -1], torch.tensor([0.0125, 0.0125, 0.0, 0.0]))
+    with pytest.raises(ValueError, match="'closed' or 'open'"):
+        grasp_hold_reward(0.05, "ajar")
+
+
+def open_share(kind, lam, chunks=10):
+    """Share of open-gripper particles on the toy whose prior opens it 80% of the time, with the
+    modes swapped so that 80% keep it closed."""
+    pol = GaussianMixturePolicy(MEANS, STDS, WEIGHTS[::-1], kind=kind)
+    grippers = [steer(pol, pol.encode(), flat_reward, PlanarTrajectory(), SteeringConfig(batch_size=20, score_on="x0_direct"),
+                      lam=lam, generator=torch.Generator().manual_seed(s),
+                      action_reward=grasp_hold_reward(3.0, "open") if lam > 0 else None).particles[:, 0, 1]
+                for s in range(chunks)]
+    return (torch.cat(grippers) > 0.5).float().mean().item()
+
+
+@pytest.mark.parametrize("kind,lam", [("diffusion", 10.0), ("flow", 3.0)])
+def test_open_goal_steers_a_mostly_closed_gripper_open(kind, lam):
+    assert open_share(kind, 0.0) < 0.5
+    assert open_share(kind, lam) >= 0.95
+
+
+def test_runner_asks_to_open_after_a_retry_and_to_hold_while_carrying():
+    ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=1.0,
+                           stage_query=lambda q: StageDecision("maintain") if not q.gripper_closed
+                           else StageDecision("reinforce" if q.gripper_opening < 0.25 else "advance"))
+    cfg = SteeringConfig(grasp_hold=0.05)
+    ctrl.observe(-1.0, gripper=1.0)
+    ctrl.observe(-1.0, gripper=0.02)  # missed: the answer retries
+    assert grasp_hold_for(cfg, ctrl) == (0.05, "open")
+    assert grasp_hold_for(SteeringConfig(), ctrl)[0] == 0.0  # vls-no-hold: no gripper reward at all
+    ctrl.observe(-1.0, gripper=0.9)
+    assert grasp_hold_for(cfg, ctrl)[0] == 0.0
+    ctrl.observe(-1.0, gripper=0.48)  # closed on the cube: advance and hold
+    assert ctrl.stage == 2 and grasp_hold_for(cfg, ctrl) == (0.05, "closed")
+
+
 @pytest.mark.parametrize("kind,lam", [("diffusion", 10.0), ("flow", 3.0)])
 def test_hold_steers_the_gripper_channel_closed(kind, lam):
     assert closed_share(kind, 0.0, lam) < 0.5  # the closed mode holds 20% of the prior
@@ -60,14 +106,14 @@ def test_steer_refuses_an_action_reward_without_a_stage_reward():
 def test_controller_keeps_closed_only_while_holding_before_the_goal():
     ctrl = StageController(ControllerConfig(r_high=0.95, r_low=0.85), num_stages=2, lambda_max=1.0)
     cfg = SteeringConfig(grasp_hold=0.05)
-    assert not ctrl.keep_closed and grasp_hold_weight(cfg, ctrl) == 0.0  # nothing observed yet
+    assert not ctrl.keep_closed and grasp_hold_for(cfg, ctrl)[0] == 0.0  # nothing observed yet
     ctrl.observe(-1.0, gripper=1.0)  # open: nothing to hold
     assert not ctrl.keep_closed
     ctrl.observe(-1.0, gripper=0.02)  # "gripper closed" on nothing (Eq. 9 advances to stage 2)
     assert ctrl.stage == 2 and not ctrl.keep_closed
     ctrl.observe(-1.0, gripper=0.48)  # now around a cube (re-baselined: progress 0)
-    assert ctrl.keep_closed and grasp_hold_weight(cfg, ctrl) == 0.05
-    assert grasp_hold_weight(SteeringConfig(), ctrl) == 0.0  # the paper presets: off
+    assert ctrl.keep_closed and grasp_hold_for(cfg, ctrl) == (0.05, "closed")
+    assert grasp_hold_for(SteeringConfig(), ctrl)[0] == 0.0  # the paper presets: off
     ctrl.observe(-0.5, gripper=0.48)  # progress 0.5: still on the way
     assert ctrl.keep_closed
     ctrl.observe(-0.15, gripper=0.48)  # progress 0.85 >= release_progress, below r_high: may let go
@@ -76,7 +122,7 @@ def test_controller_keeps_closed_only_while_holding_before_the_goal():
     assert ctrl.keep_closed
     decision = ctrl.observe(-0.01, gripper=0.48)  # progress 0.99 > r_high: Eq. 9 advances past the last stage
     assert decision.action == "advance" and ctrl.done and not ctrl.keep_closed
-    assert grasp_hold_weight(cfg, None) == 0.0
+    assert grasp_hold_for(cfg, None)[0] == 0.0
 
 
 def test_hold_thresholds_are_checked():

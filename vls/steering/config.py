@@ -69,8 +69,9 @@ class SteeringConfig:
     select: "best" = the particle with the highest final reward; "sample" = one drawn by the final
         FK weights (or by exp(R / fk_tau) when FK is off).
     grasp_hold: weight of the grasp-hold reward on the gripper channel, in the reward program's
-        units, added while the fingers hold an object and the stage's goal is not reached
-        (``vls.steering.grasp_hold``); 0 = off (the paper leaves the gripper to the policy).
+        units, added while the fingers hold an object and the stage's goal is not reached, and
+        (mirrored) to reopen them when a missed grasp is retried (``vls.steering.grasp_hold``);
+        0 = off (the paper leaves the gripper to the policy).
     """
 
     batch_size: int = 20

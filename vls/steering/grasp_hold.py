@@ -1,4 +1,5 @@
-"""Grasp hold: a reward on the gripper channel that keeps a held object held until the goal.
+"""Grasp hold: a reward on the gripper channel that keeps a held object held until the goal
+(and reopens the fingers for a new grasp after a miss).
 
 Stage reward programs score the end-effector path only; as in the VLS paper, the frozen policy
 decides when the fingers open and close. A multimodal policy that guidance pulls away from the
@@ -19,26 +20,41 @@ fully opening chunk cost as much as a 22 cm miss). Guidance then pushes the grip
 closed like any other reward gradient, and FK resampling and best-of-B selection prefer the
 particles that keep holding. Once the stage is that close to its goal the term is dropped and
 the policy releases where it was trained to.
+
+The same channel reopens the fingers for a new grasp. When the stage decision on a gripper
+trigger was to retry (a grasp that closed on nothing, an object that slipped out;
+``StageController.reopen``), the runner adds
+
+    R_open(a) = -w · mean_t max(1 - g_t, 0)
+
+until the gripper is seen open: a frozen policy whose fingers have closed is in its carrying
+mode and does not open them again by itself.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
+from typing import Literal
 
 from torch import Tensor
 
 ActionReward = Callable[[Tensor], Tensor]  # unnormalized actions (B, T, D) -> (B,)
+GripperGoal = Literal["closed", "open"]
 
 
-def grasp_hold_reward(weight: float) -> ActionReward:
+def grasp_hold_reward(weight: float, goal: GripperGoal = "closed") -> ActionReward:
     """``actions (B, T, D)`` (last channel = gripper command, 1 open) -> ``(B,)``, ``≤ 0``.
 
-    Commands past "open" keep their gradient (a clean estimate often overshoots 1 slightly);
-    commands at or below 0 are closed and cost nothing."""
+    goal "closed" (hold): commands past "open" keep their gradient (a clean estimate often
+    overshoots 1 slightly); commands at or below 0 are closed and cost nothing. goal "open"
+    (reopen): the mirror image, commands at or above 1 cost nothing."""
     if weight < 0:
         raise ValueError(f"grasp hold weight must be >= 0, got {weight}")
+    if goal not in ("closed", "open"):
+        raise ValueError(f"grasp hold goal must be 'closed' or 'open', got {goal!r}")
+    sign, shift = (1.0, 0.0) if goal == "closed" else (-1.0, 1.0)
 
     def reward(actions: Tensor) -> Tensor:
-        return -weight * actions[..., -1].clamp(min=0.0).mean(dim=-1)
+        return -weight * (shift + sign * actions[..., -1]).clamp(min=0.0).mean(dim=-1)
 
     return reward

@@ -20,7 +20,7 @@ outside the training region need. Plug-ins add names with
 | ``vls-no-mcmc`` | one update per denoising step (M = 1) |
 | ``vls-fixed-lambda`` | λ = λ_max on every chunk (no Eq. 8) |
 | ``vls-single-threshold`` | one switching threshold instead of the Schmitt trigger |
-| ``vls-no-hold`` | no grasp-hold reward on the gripper channel (``steering.grasp_hold = 0``) |
+| ``vls-no-hold`` | no reward on the gripper channel: no grasp hold, no reopening for a retried grasp (``steering.grasp_hold = 0``) |
 | ``best-of-n`` | B samples of the frozen policy's plain sampler (clip ±1), the best by the same reward: no guidance, FK, RBF, MCMC |
 | ``itps`` | gradient guidance (with MCMC, ITPS's stochastic sampling) at a fixed λ, no FK, no RBF |
 """
