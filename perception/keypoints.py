@@ -54,6 +54,22 @@ def object_centre(points: np.ndarray, percentile: float) -> np.ndarray:
     return (lo + hi) / 2
 
 
+def follow_centres(xyz: np.ndarray, labels: list[str], centres: dict[str, list[float]],
+                   new_centres: dict[str, list[float]]) -> np.ndarray:
+    """(K, 3) keypoints ``xyz`` with each object's points moved by the shift of its centre
+    (``new_centres[name] - centres[name]``); objects without both centres stay put.
+
+    A later look at the scene keeps the first one's keypoint layout (indices, count) that a
+    reward program was written against, while objects that moved since are found again: a
+    fresh clustering can yield another number of keypoints, the centre estimate does not.
+    """
+    out = np.asarray(xyz, dtype=np.float64).reshape(-1, 3).copy()
+    for name in set(labels) & set(centres) & set(new_centres):
+        rows = [i for i, label in enumerate(labels) if label == name]
+        out[rows] += np.asarray(new_centres[name], np.float64) - np.asarray(centres[name], np.float64)
+    return out
+
+
 def in_workspace(xyz: np.ndarray, bounds: np.ndarray) -> np.ndarray:
     """(M,) bool: points (M, 3) inside the axis-aligned ``bounds`` (3, 2) [[lo, hi] per axis]."""
     xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)

@@ -44,17 +44,25 @@ def _config(rec: Recording, overrides: list[str], config_file: str | Path | None
     return build_run_config(config_file, overrides, base=base)
 
 
-def _perceive(rec: Recording, cfg):
+def _perceive(rec: Recording, cfg, index: int = 0):
+    """Perception re-run on the frames of the recording's perception call ``index``:
+    (keypoints, that call's record); whether they equal the recorded keypoints is checked by
+    the caller."""
     from perception.pipeline import perceive
 
-    if not rec.perception:
+    if len(rec.perception) <= index:
         raise RecordingError(f"recording {rec.path} holds no perception frames")
-    p0 = rec.perception[0]
+    p = rec.perception[index]
     cams = {n: SimpleNamespace(K=np.asarray(c["K"]), T_world_cam=np.asarray(c["T_world_cam"]))
-            for n, c in p0["camera"].items()}
-    g2o = {int(k): v for k, v in p0["keypoints"]["geom_to_object"].items()}
-    kp = perceive(p0["frames"], cams, cfg.perception, objects=rec.meta["objects"], geom_to_object=g2o)
-    return kp, p0
+            for n, c in p["camera"].items()}
+    g2o = {int(k): v for k, v in p["keypoints"]["geom_to_object"].items()}
+    kp = perceive(p["frames"], cams, cfg.perception, objects=rec.meta["objects"], geom_to_object=g2o)
+    return kp, p
+
+
+def _same_keypoints(kp, recorded: dict) -> bool:
+    return (list(kp.labels) == list(recorded["labels"])
+            and np.array_equal(np.asarray(kp.xyz, np.float64), np.asarray(recorded["xyz"])))
 
 
 def _max_abs(a: np.ndarray, b: np.ndarray) -> float:
@@ -80,6 +88,7 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
     from vls.controller import StageController
     from vls.runner import (
         Parts,
+        followed_keypoints,
         grasp_hold_for,
         sample_chunk,
         selected_trajectory,
@@ -106,9 +115,7 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
 
     # 1. perception from the recorded frames
     kp, p0 = _perceive(rec, cfg)
-    rec_kp = p0["keypoints"]
-    perception_identical = (list(kp.labels) == list(rec_kp["labels"])
-                            and np.array_equal(np.asarray(kp.xyz, np.float64), np.asarray(rec_kp["xyz"])))
+    perception_identical = _same_keypoints(kp, p0["keypoints"])
     annotated = annotate(p0["frames"][kp.camera]["rgb"], kp.pixels, masks=kp.masks)
     kp_t = torch.as_tensor(np.asarray(kp.xyz), dtype=torch.float32, device=cfg.device)
 
@@ -148,7 +155,12 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
 
     per_chunk: list[dict[str, Any]] = []
     max_diff, controller_identical = 0.0, True
+    later_perception = {int(p_rec["step"]): i for i, p_rec in enumerate(rec.perception) if i > 0}
     for c in rec.chunks:
+        if int(c["step"]) in later_perception:  # the run perceived again before this chunk
+            kp_new, p_rec = _perceive(rec, cfg, later_perception[int(c["step"])])
+            perception_identical &= _same_keypoints(kp_new, p_rec["keypoints"])
+            kp_t = followed_keypoints(kp, kp_new, cfg.device)
         stage = controller.stage if controller else 0
         lam = controller.lam if controller else 0.0
         score_stage = stage or (program.num_stages if steered else 0)

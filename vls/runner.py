@@ -84,6 +84,11 @@ class RunConfig:
     threads: torch CPU threads (results are bit-identical only for the same count).
     record: write ``recording.h5`` (needed by ``vls replay``); transcript and keypoint PNG are
         always written when an output folder is given.
+    reperceive_on_retry: when the controller starts retrying a grasp (``StageController.reopen``
+        turns on: a grasp closed on nothing, an object lost), run perception again on the
+        current frame and move each object's first-frame keypoints by the shift of its
+        estimated centre (``perception.keypoints.follow_centres``); off = the first frame's
+        keypoints for the whole episode.
     """
 
     task: str = "touch_cube"
@@ -100,6 +105,7 @@ class RunConfig:
     action_steps: int = 0
     threads: int = 1
     record: bool = True
+    reperceive_on_retry: bool = False
     video: VideoConfig = field(default_factory=VideoConfig)
     steering: SteeringConfig = field(default_factory=SteeringConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
@@ -309,6 +315,26 @@ def selected_trajectory(res, adapter) -> np.ndarray:
         return _np(adapter(res.chunk[None].float())[0])
 
 
+def followed_keypoints(kp, kp_new, device: str):
+    """(K, 3) tensor: the first look's keypoints ``kp`` moved with the centres of ``kp_new``."""
+    import torch
+
+    from perception.keypoints import follow_centres
+
+    xyz = follow_centres(kp.xyz, list(kp.labels), kp.centres, kp_new.centres)
+    return torch.as_tensor(xyz, dtype=torch.float32, device=device)
+
+
+def _record_perception(rec, step: int, env, kp, frames: dict, pcfg: PerceptionConfig) -> None:
+    """Store one perception call (the frames it saw, their cameras, its keypoints) for replay."""
+    cams = {name: env.camera(name, pcfg.width, pcfg.height) for name in frames}
+    rec.add_perception(step, {n: dict(f) for n, f in frames.items()}, {n: _camera_dict(c, n) for n, c in cams.items()}, {
+        "xyz": np.asarray(kp.xyz, np.float64), "labels": list(kp.labels), "pixels": np.asarray(kp.pixels),
+        "objects": dict(kp.objects), "camera": kp.camera,
+        "geom_to_object": {str(k): v for k, v in env.geom_to_object.items()},
+    })
+
+
 def _camera_dict(cam, name: str) -> dict[str, Any]:
     return {"name": name, "K": np.asarray(cam.K, np.float64), "T_world_cam": np.asarray(cam.T_world_cam, np.float64),
             "width": int(cam.width), "height": int(cam.height)}
@@ -375,12 +401,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
     # 1. perception on the first frame
     kp, frames = perceive_env(env, cfg.perception)
     notes.extend(f"perception found no keypoints for {name!r}: {why}" for name, why in kp.missing.items())
-    cams = {name: env.camera(name, cfg.perception.width, cfg.perception.height) for name in frames}
-    rec.add_perception(0, {n: dict(f) for n, f in frames.items()}, {n: _camera_dict(c, n) for n, c in cams.items()}, {
-        "xyz": np.asarray(kp.xyz, np.float64), "labels": list(kp.labels), "pixels": np.asarray(kp.pixels),
-        "objects": dict(kp.objects), "camera": kp.camera,
-        "geom_to_object": {str(k): v for k, v in env.geom_to_object.items()},
-    })
+    _record_perception(rec, 0, env, kp, frames, cfg.perception)
     annotated = annotate(frames[kp.camera]["rgb"], kp.pixels, masks=kp.masks)
     kp_t = torch.as_tensor(np.asarray(kp.xyz), dtype=torch.float32, device=device)
 
@@ -457,7 +478,12 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
         rec.chunks[-1]["gripper_after"] = float(obs["gripper"][0])
         if controller:
             n_img = len(stage_images)
+            retrying = controller.reopen
             decision = controller.observe(res.reward, gripper=float(obs["gripper"][0]))
+            if cfg.reperceive_on_retry and controller.reopen and not retrying:
+                kp_new, frames_new = perceive_env(env, cfg.perception)
+                _record_perception(rec, step, env, kp_new, frames_new, cfg.perception)
+                kp_t = followed_keypoints(kp, kp_new, device)
             if decision is not None:
                 event = {"chunk": chunk_i, "step": step, **controller.trace[-1]}
                 if len(stage_images) > n_img:

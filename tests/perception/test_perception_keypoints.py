@@ -5,6 +5,7 @@ from perception.errors import CheckpointError
 from perception.features import FeatureConfig, keypoint_features, make_extractor, minmax, pca
 from perception.keypoints import (
     cluster_candidates,
+    follow_centres,
     in_workspace,
     mean_shift,
     merge_close,
@@ -27,6 +28,18 @@ def test_object_centre_of_a_half_seen_cube_is_its_centre_where_the_point_mean_is
     assert np.abs(pts.mean(axis=0) - c).max() > 0.01  # the bias the centre removes
     with_strays = object_centre(pts, percentile=0.0)
     assert np.abs(with_strays - c).max() > 0.02  # percentile 0 is the raw bounding box
+
+
+def test_follow_centres_moves_each_object_with_its_centre_and_keeps_the_layout():
+    xyz = np.array([[0.5, 0.1, 0.04], [0.52, 0.1, 0.03], [0.3, -0.2, 0.01], [0.4, 0.0, 0.02]])
+    labels = ["red cube", "red cube", "green plate", "blue cube"]
+    centres = {"red cube": [0.5, 0.1, 0.02], "green plate": [0.3, -0.2, 0.0], "blue cube": [0.4, 0.0, 0.02]}
+    later = {"red cube": [0.7, 0.15, 0.02], "green plate": [0.3, -0.2, 0.0]}  # the blue cube unseen
+    out = follow_centres(xyz, labels, centres, later)
+    assert out.shape == xyz.shape
+    assert np.allclose(out[:2], xyz[:2] + [0.2, 0.05, 0.0])  # both red keypoints move rigidly
+    assert np.allclose(out[2:], xyz[2:])  # the plate did not move; the hidden cube stays put
+    assert np.array_equal(xyz[0], [0.5, 0.1, 0.04])  # the input is not modified
 
 
 def test_cluster_candidates_are_members_nearest_each_centre():

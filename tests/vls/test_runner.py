@@ -116,3 +116,27 @@ def test_object_hidden_by_a_distractor_runs_unsteered_instead_of_crashing(tmp_pa
     assert ep["error"] is None and not ep["steered"] and ep["steps"] > 0
     assert any("no keypoints for 'green cube'" in n for n in ep["notes"])
     assert any("ran unsteered" in n for n in ep["notes"])
+
+
+def test_a_retried_grasp_perceives_again_and_replays_exactly(tmp_path):
+    """Bundled place policy, seed 1009 under `position`: the grasp of chunk 2 closes on nothing
+    (opening ~0.01), the mock VLM retries it, and with ``reperceive_on_retry`` the runner looks
+    again before chunk 3; that look finds 6 keypoints where the first found 5 (the arm hides
+    part of the scene), so the first layout is kept, moved with the objects' centres. The
+    recording keeps both perception calls; replay redoes both."""
+    from vls.recording import read_recording
+    from vls.replay import replay_episode
+
+    overrides = ["task=place_cube", "instruction=put the red cube on the green plate",
+                 "perturbation=position", "seed=1009", "max_steps=32", "video.enabled=false"]
+    summary = run_episodes(build_run_config(None, [*overrides, "reperceive_on_retry=true"]),
+                           tmp_path / "again", progress=False)
+    assert summary["episodes"][0]["error"] is None
+    folder = tmp_path / "again" / "episodes" / "0000"
+    rec = read_recording(folder)
+    retry = [c for c in rec.chunks if c.get("grasp_goal") == "open" and c["grasp_hold"] > 0]
+    assert [int(c["index"]) for c in retry] == [3]  # chunk 3 opens the fingers for the retry
+    assert [int(p["step"]) for p in rec.perception] == [0, 24]
+    assert len(rec.perception[1]["keypoints"]["labels"]) != len(rec.perception[0]["keypoints"]["labels"])
+    exact = replay_episode(folder)
+    assert exact["identical"] and exact["perception_identical"], {k: v for k, v in exact.items() if k != "per_chunk"}
