@@ -118,25 +118,27 @@ def test_object_hidden_by_a_distractor_runs_unsteered_instead_of_crashing(tmp_pa
     assert any("ran unsteered" in n for n in ep["notes"])
 
 
-def test_a_retried_grasp_perceives_again_and_replays_exactly(tmp_path):
-    """Bundled place policy, seed 1009 under `position`: the grasp of chunk 2 closes on nothing
-    (opening ~0.01), the mock VLM retries it, and with ``reperceive_on_retry`` the runner looks
-    again before chunk 3; that look finds 6 keypoints where the first found 5 (the arm hides
-    part of the scene), so the first layout is kept, moved with the objects' centres. The
-    recording keeps both perception calls; replay redoes both."""
+def test_a_retried_grasp_perceives_again_and_replays_exactly(tmp_path, tiny_checkpoint, monkeypatch):
+    """With ``reperceive_on_retry`` the runner looks again when a retry starts; the recording
+    keeps both looks and replay redoes them. The retry is forced from the third chunk on (a
+    real one needs a grasp that misses, which a tiny policy cannot be relied on for)."""
+    from vls.controller import StageController
     from vls.recording import read_recording
     from vls.replay import replay_episode
 
-    overrides = ["task=place_cube", "instruction=put the red cube on the green plate",
-                 "perturbation=position", "seed=1009", "max_steps=32", "video.enabled=false"]
-    summary = run_episodes(build_run_config(None, [*overrides, "reperceive_on_retry=true"]),
-                           tmp_path / "again", progress=False)
+    monkeypatch.setattr(StageController, "reopen", property(lambda self: self._chunks >= 2))
+    cfg = _tiny(tiny_checkpoint, "method=vls", "seed=3", "max_steps=32", "video.enabled=false",
+                "reperceive_on_retry=true")
+    summary = run_episodes(cfg, tmp_path, progress=False)
     assert summary["episodes"][0]["error"] is None
-    folder = tmp_path / "again" / "episodes" / "0000"
+    folder = tmp_path / "episodes" / "0000"
     rec = read_recording(folder)
-    retry = [c for c in rec.chunks if c.get("grasp_goal") == "open" and c["grasp_hold"] > 0]
-    assert [int(c["index"]) for c in retry] == [3]  # chunk 3 opens the fingers for the retry
-    assert [int(p["step"]) for p in rec.perception] == [0, 24]
-    assert len(rec.perception[1]["keypoints"]["labels"]) != len(rec.perception[0]["keypoints"]["labels"])
+    assert [int(p["step"]) for p in rec.perception] == [0, 16]  # after chunk 1, before chunk 2
+    assert [c.get("grasp_goal") for c in rec.chunks] == ["closed", "closed", "open", "open"]
+    assert [c["grasp_hold"] for c in rec.chunks] == [0.0, 0.0, 0.05, 0.05]
     exact = replay_episode(folder)
     assert exact["identical"] and exact["perception_identical"], {k: v for k, v in exact.items() if k != "per_chunk"}
+    once = run_episodes(_tiny(tiny_checkpoint, "method=vls", "seed=3", "max_steps=32",
+                              "video.enabled=false"), tmp_path / "once", progress=False)
+    assert once["episodes"][0]["error"] is None
+    assert len(read_recording(tmp_path / "once" / "episodes" / "0000").perception) == 1
