@@ -52,9 +52,9 @@ def grasp_hold_reward(weight: float, goal: GripperGoal = "closed") -> ActionRewa
         raise ValueError(f"grasp hold weight must be >= 0, got {weight}")
     if goal not in ("closed", "open"):
         raise ValueError(f"grasp hold goal must be 'closed' or 'open', got {goal!r}")
-    sign, shift = (1.0, 0.0) if goal == "closed" else (-1.0, 1.0)
-
     def reward(actions: Tensor) -> Tensor:
-        return -weight * (shift + sign * actions[..., -1]).clamp(min=0.0).mean(dim=-1)
+        grip = actions[..., -1]
+        off_goal = grip if goal == "closed" else 1.0 - grip  # > 0: short of the goal
+        return -weight * off_goal.clamp(min=0.0).mean(dim=-1)
 
     return reward
