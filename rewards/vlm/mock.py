@@ -12,10 +12,13 @@ format (``num_stages``, ``stageN_guidance(keypoints, action_sequence)`` returnin
   (``request.centres``, written as an offset from its keypoints' mean, so the fingers close
   around X, not on the face its keypoints sit on) and the height to 3 cm above X's top while
   the gripper is more than 2 cm away horizontally, falling quadratically to the centre as it
-  comes over X (a descent beside X knocks it away); stage 2 pulls the xy position to Y's
-  estimated centre at every point and the height first to a hover point above Y, then (last
-  40%) down to the release height: Y's highest keypoint plus half of X's height (X's highest
-  keypoint above the lowest keypoint of the scene, which stands in for the table), plus 1 cm.
+  comes over X (a descent beside X knocks it away). The horizontal error weighs more than the
+  height error (``funnel_xy_weight``): with equal weights, hovering at the funnel's rim, where
+  the height target is still high, scored better than hovering over X, and steering stalled
+  there, 2-3 cm from X. Stage 2 pulls the xy position to Y's estimated centre at every point
+  and the height first to a hover point above Y, then (last 40%) down to the release height:
+  Y's highest keypoint plus half of X's height (X's highest keypoint above the lowest keypoint
+  of the scene, which stands in for the table), plus 1 cm.
 
 Stage queries are answered from the request: ``reward_low`` -> reinforce the stage;
 ``reward_high`` on a grasp stage -> keep it with guidance off (the policy closes the gripper);
@@ -79,11 +82,13 @@ def stage{n}_guidance(keypoints, action_sequence):
     grasp_pos = keypoints[target_idx].mean(dim=0){offset}
     xy_dist = torch.norm(action_sequence[..., :2] - grasp_pos[:2], dim=-1)
     # height target: {lift:.3f} m above the grasp point (clear of the object's top) until the
-    # gripper is over it, then down; gated on a detached distance so the gate never pushes
-    # the gripper sideways
+    # gripper is within {funnel:.3f} m of it horizontally, then down (a descent beside the object
+    # knocks it away); gated on a detached distance so the gate never pushes the gripper
+    # sideways. The horizontal error weighs {xy_weight:.1f}x: enough that hovering over the
+    # object beats hovering at the funnel's rim, where the height target is still high.
     over = torch.clamp(xy_dist.detach() / {funnel:.3f}, max=1.0) ** 2
     z_dist = torch.abs(action_sequence[..., 2] - (grasp_pos[2] + {lift:.3f} * over))
-    reward = -((xy_dist ** 2 + z_dist ** 2) * weights).sum(dim=1)
+    reward = -(({xy_weight:.1f} * xy_dist ** 2 + z_dist ** 2) * weights).sum(dim=1)
     return reward.mean()
 """
 
@@ -101,6 +106,16 @@ def stage{n}_guidance(keypoints, action_sequence):
     reward = -((xy_dist ** 2 + z_dist ** 2) * weights).sum(dim=1)
     return reward.mean()
 """
+
+
+def funnel_xy_weight(lift: float, funnel: float = FUNNEL_M) -> float:
+    """Weight of the grasp stage's squared horizontal error against its squared height error.
+
+    At the approach height, a point ``r`` from the grasp point inside the funnel costs
+    ``k r² + lift² (1 - r² / funnel²)²``; it falls all the way in (no ring of optima around
+    the object) when ``k > 2 lift² / funnel²``. Returns 1.5 times that bound, at least 1.
+    """
+    return max(1.0, 3.0 * (lift / funnel) ** 2)
 
 
 def _indices(labels: list[str], name: str) -> list[int]:
@@ -148,7 +163,7 @@ def place_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
         "num_stages = 2\n\n"
         + _GRASP.format(n=1, comment=f"grasp: over the centre of the {parsed.target}, then down to it",
                         weights=_WEIGHTS.format(late=0.7), idx=src, offset=grasp_offset, lift=lift,
-                        funnel=FUNNEL_M)
+                        funnel=FUNNEL_M, xy_weight=funnel_xy_weight(lift))
         + "\n"
         + _PLACE.format(n=2, comment=f"place: xy over the {parsed.destination}, hover, then lower",
                         weights=_WEIGHTS.format(late=0.6), idx=dst, offset=dest_offset, dz_low=dz_low,

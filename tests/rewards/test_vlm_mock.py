@@ -189,6 +189,28 @@ def test_grasp_reward_comes_over_the_cube_before_descending(vlm):
     assert (beside.grad[..., 2] > 0).all() and (beside.grad[..., 0] < 0).all()
 
 
+def test_grasp_reward_has_no_optimum_at_the_funnel_rim(vlm):
+    """Hovering at the approach height, closer to the cube is better all the way in, and from
+    over the cube, lower is better all the way down: no ring around the cube where a steered
+    approach can stall (a height target that drops inside the funnel made the rim, 2 cm out,
+    score better than the point over the cube)."""
+    resp = vlm.generate_rewards(request("put the red cube on the green plate"))
+    kp = torch.tensor(KEYPOINTS, dtype=torch.float64)
+    red = _keypoint_mean(kp, "red cube")
+    hover = red[2].item() + (0.04 - red[2].item()) + 0.03  # 3 cm above the cube's top
+    offsets = torch.linspace(0.0, 0.05, 26, dtype=torch.float64)
+    ring = red.repeat(26, HORIZON, 1)
+    ring[..., 0] += offsets[:, None]
+    ring[..., 2] = hover
+    r = resp.program.reward(1, kp, ring)
+    assert (r[1:] < r[:-1]).all()
+    heights = torch.linspace(hover, red[2].item(), 26, dtype=torch.float64)
+    down = red.repeat(26, HORIZON, 1)
+    down[..., 2] = heights[:, None]
+    r = resp.program.reward(1, kp, down)
+    assert (r[1:] > r[:-1]).all()
+
+
 def test_mock_is_deterministic(vlm):
     a = vlm.generate_rewards(request("stack the red cube on top of the blue cube"))
     b = make_vlm(VLMConfig()).generate_rewards(request("stack the red cube on top of the blue cube"))
