@@ -467,7 +467,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
                 rgb = env.render(camera=vid.camera, width=vid.width, height=vid.height, modalities=("rgb",))["rgb"]
                 cam = env.camera(vid.camera, vid.width, vid.height)
                 stage_txt = f"stage {stage}/{program.num_stages}" if steered else "unsteered"
-                video.add(draw_overlay(rgb, cam.K, cam.T_world_cam, keypoints=kp.xyz, trajectory=traj,
+                video.add(draw_overlay(rgb, cam.K, cam.T_world_cam, keypoints=_np(kp_t), trajectory=traj,
                                        lines=[f"{cfg.method} | {stage_txt} | lambda {lam:.1f}",
                                               f"step {step} chunk {chunk_i}"], scale=vid.scale))
             rec.add_step(obs, a, {"qpos": env.data.qpos.copy(), "qvel": env.data.qvel.copy(), "ctrl": env.data.ctrl.copy()})
@@ -508,7 +508,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
     if video is not None:  # the last frame after the final action
         rgb = env.render(camera=vid.camera, width=vid.width, height=vid.height, modalities=("rgb",))["rgb"]
         cam = env.camera(vid.camera, vid.width, vid.height)
-        video.add(draw_overlay(rgb, cam.K, cam.T_world_cam, keypoints=kp.xyz,
+        video.add(draw_overlay(rgb, cam.K, cam.T_world_cam, keypoints=_np(kp_t),
                                lines=[f"{cfg.method} | {'success' if success else 'failure'} | {outcome}"],
                                scale=vid.scale))
     env.close()

@@ -126,14 +126,28 @@ def test_a_retried_grasp_perceives_again_and_replays_exactly(tmp_path, tiny_chec
     from vls.recording import read_recording
     from vls.replay import replay_episode
 
+    import vls.video
+    from vls.replay import _config, _perceive
+    from vls.runner import followed_keypoints
+
     monkeypatch.setattr(StageController, "reopen", property(lambda self: self._chunks >= 2))
-    cfg = _tiny(tiny_checkpoint, "method=vls", "seed=3", "max_steps=32", "video.enabled=false",
-                "reperceive_on_retry=true")
+    drawn = []  # the keypoints drawn on each video frame
+    draw = vls.video.draw_overlay
+    monkeypatch.setattr(vls.video, "draw_overlay",
+                        lambda *a, keypoints=None, **kw: drawn.append(keypoints) or draw(*a, keypoints=keypoints, **kw))
+    cfg = _tiny(tiny_checkpoint, "method=vls", "seed=3", "max_steps=32", "reperceive_on_retry=true")
     summary = run_episodes(cfg, tmp_path, progress=False)
     assert summary["episodes"][0]["error"] is None
     folder = tmp_path / "episodes" / "0000"
     rec = read_recording(folder)
     assert [int(p["step"]) for p in rec.perception] == [0, 16]  # after chunk 1, before chunk 2
+    # the video draws the keypoints steering uses: the first look's, then the followed ones
+    first, _ = _perceive(rec, _config(rec, []), 0)
+    later, _ = _perceive(rec, _config(rec, []), 1)
+    followed = followed_keypoints(first, later, "cpu").numpy()
+    assert len(drawn) == 33 and not np.allclose(first.xyz, followed)
+    assert all(np.allclose(k, first.xyz) for k in drawn[:16])
+    assert all(np.allclose(k, followed) for k in drawn[16:])
     assert [c.get("grasp_goal") for c in rec.chunks] == ["closed", "closed", "open", "open"]
     assert [c["grasp_hold"] for c in rec.chunks] == [0.0, 0.0, 0.05, 0.05]
     exact = replay_episode(folder)
