@@ -122,12 +122,10 @@ def test_a_retried_grasp_perceives_again_and_replays_exactly(tmp_path, tiny_chec
     """With ``reperceive_on_retry`` the runner looks again when a retry starts; the recording
     keeps both looks and replay redoes them. The retry is forced from the third chunk on (a
     real one needs a grasp that misses, which a tiny policy cannot be relied on for)."""
+    import vls.video
     from vls.controller import StageController
     from vls.recording import read_recording
-    from vls.replay import replay_episode
-
-    import vls.video
-    from vls.replay import _config, _perceive
+    from vls.replay import _config, _perceive, replay_episode
     from vls.runner import followed_keypoints
 
     monkeypatch.setattr(StageController, "reopen", property(lambda self: self._chunks >= 2))
