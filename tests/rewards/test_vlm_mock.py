@@ -197,7 +197,7 @@ def test_grasp_reward_has_no_optimum_at_the_funnel_rim(vlm):
     resp = vlm.generate_rewards(request("put the red cube on the green plate"))
     kp = torch.tensor(KEYPOINTS, dtype=torch.float64)
     red = _keypoint_mean(kp, "red cube")
-    hover = red[2].item() + (0.04 - red[2].item()) + 0.03  # 3 cm above the cube's top
+    hover = 0.04 + 0.03  # 3 cm above the cube's top (its top keypoint, z = 0.04)
     offsets = torch.linspace(0.0, 0.05, 26, dtype=torch.float64)
     ring = red.repeat(26, HORIZON, 1)
     ring[..., 0] += offsets[:, None]
