@@ -67,3 +67,15 @@ def test_ee_delta_adapter_is_a_cumulative_sum_with_exact_gradient():
     assert torch.allclose(adapter(d.detach())[:, 0], 0.5 * d.detach()[:, 0, :3])
     with pytest.raises(ValueError, match="origin must be"):
         adapter.set_origin(np.zeros(2))
+
+
+def test_joint_adapter_jacobian_matches_autograd_and_its_trajectory_the_forward_pass():
+    adapter = JointToEETrajectory("cpu", dtype=torch.float64)
+    q = torch.as_tensor(np.concatenate([random_joints(6, 4), np.ones((6, 1))], 1)).reshape(2, 3, 8)
+    traj, jac = adapter.trajectory_and_jacobian(q)
+    assert traj.shape == (2, 3, 3) and jac.shape == (2, 3, 3, 7)
+    torch.testing.assert_close(traj, adapter(q))
+    qg = q.clone().requires_grad_(True)
+    out = adapter(qg)
+    rows = [torch.autograd.grad(out[..., c].sum(), qg, retain_graph=True)[0] for c in range(3)]
+    torch.testing.assert_close(jac, torch.stack(rows, dim=-2)[..., :7])

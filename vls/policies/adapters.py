@@ -3,7 +3,8 @@
 * ``JointToEETrajectory``: joint-position targets ``(B, T, >=7)`` (gripper column ignored) ->
   the TCP position of each target configuration, by forward kinematics of the arm's URDF
   (``sim.robot.URDF_PATH``, frame ``sim.robot.EE_LINK``) through pytorch-kinematics. Batched
-  over ``B * T`` configurations and differentiable with respect to the actions.
+  over ``B * T`` configurations and differentiable with respect to the actions;
+  ``trajectory_and_jacobian`` gives the per-step Jacobian for task-space guidance.
 * ``EEDeltaToTrajectory``: end-effector position deltas ``(B, T, >=3)`` -> ``origin +
   cumsum(deltas)``, for policies whose actions are EE displacements.
 
@@ -72,16 +73,36 @@ class JointToEETrajectory:
                 raise ValueError(f"base_transform must be (4, 4), got {tuple(base.shape)}")
         self.base = base.to(self.device)
 
-    def __call__(self, actions: Tensor) -> Tensor:
+    def _configurations(self, actions: Tensor) -> tuple[int, int, Tensor]:
+        """``actions (B, T, D)`` -> ``B, T`` and the joint configurations ``(B * T, num_joints)``."""
         if actions.dim() != 3 or actions.shape[-1] < self.num_joints:
             raise ValueError(
                 f"actions must be (B, T, D>={self.num_joints}), got {tuple(actions.shape)}"
             )
         B, T, _ = actions.shape
-        q = actions[..., : self.num_joints].reshape(B * T, self.num_joints).to(self.device, self.dtype)
+        q = actions[..., : self.num_joints].reshape(B * T, self.num_joints)
+        return B, T, q.to(self.device, self.dtype)
+
+    def __call__(self, actions: Tensor) -> Tensor:
+        B, T, q = self._configurations(actions)
         m = self.chain.forward_kinematics(q).get_matrix()  # (B*T, 4, 4)
-        pos = m[:, :3, 3] @ self.base[:3, :3].T + self.base[:3, 3]
-        return pos.reshape(B, T, 3).to(actions.dtype)
+        return self._in_world(m).reshape(B, T, 3).to(actions.dtype)
+
+    def _in_world(self, m: Tensor) -> Tensor:
+        """TCP positions ``(N, 3)`` in the world frame from chain poses ``m (N, 4, 4)``."""
+        return m[:, :3, 3] @ self.base[:3, :3].T + self.base[:3, 3]
+
+    def trajectory_and_jacobian(self, actions: Tensor) -> tuple[Tensor, Tensor]:
+        """The trajectory ``(B, T, 3)`` and ``∂traj[b, t] / ∂actions[b, t]`` ``(B, T, 3,
+        num_joints)`` [m / rad] (the linear part of the geometric Jacobian, world frame) from
+        one kinematics pass, without a graph. The EE position at step t depends on the action at
+        t alone, and not on the gripper column."""
+        B, T, q = self._configurations(actions)
+        with torch.no_grad():
+            jac, m = self.chain.jacobian(q, ret_eef_pose=True)  # (B*T, 6, n), (B*T, 4, 4)
+            pos, linear = self._in_world(m), self.base[:3, :3] @ jac[:, :3]
+        return (pos.reshape(B, T, 3).to(actions.dtype),
+                linear.reshape(B, T, 3, self.num_joints).to(actions.dtype))
 
 
 class EEDeltaToTrajectory:

@@ -19,6 +19,7 @@ Resampler = Literal["multinomial", "systematic"]
 Trigger = Literal["ess", "interval"]
 Potential = Literal["difference", "immediate"]
 Select = Literal["best", "sample"]
+Precondition = Literal["none", "task_space"]
 
 
 @dataclass
@@ -37,6 +38,12 @@ class SteeringConfig:
         network (one backward pass through the policy per step); "x0_direct" = scored on x̂0 as
         well, with the network output held constant in the gradient (x̂0's formula alone maps it
         back to the noisy chunk: no backward pass through the policy, the cost of "noisy").
+    precondition: "none" = guide with the plain gradient ∇_x R over the normalized actions;
+        "task_space" = with the damped least-squares step ``(JᵀJ + μI)⁻¹ ∇_x R`` through the
+        adapter's Jacobian J, which moves the end effector along the reward's gradient in space
+        instead of along the arm's stiffest joints (``vls.steering.task_space``). Guidance only:
+        FK potentials and selection score the reward itself.
+    precondition_damping: μ relative to the mean nonzero eigenvalue of JᵀJ.
     guidance_clip: bound on the guidance correction, as its root-mean-square per action element
         in model-output units (ε or v); ``None`` = unbounded. The correction keeps its direction.
     guidance_x0_clip: bound on how far one guided update moves the clean-action estimate, as the
@@ -79,6 +86,8 @@ class SteeringConfig:
     guidance: bool = True
     lambda_max: float = 100.0
     score_on: ScoreOn = "noisy"
+    precondition: Precondition = "none"
+    precondition_damping: float = 0.01
     guidance_clip: float | None = None
     guidance_x0_clip: float | None = None
     rbf: bool = True
@@ -114,6 +123,11 @@ class SteeringConfig:
         _choice("resample", self.resample, Resampler)
         _choice("resample_trigger", self.resample_trigger, Trigger)
         _choice("select", self.select, Select)
+        _choice("precondition", self.precondition, Precondition)
+        if self.precondition_damping <= 0:
+            raise ValueError(
+                f"steering.precondition_damping must be > 0, got {self.precondition_damping}"
+            )
         for name in ("guidance_clip", "guidance_x0_clip", "clip_x0", "clip_output"):
             value = getattr(self, name)
             if value is not None and value <= 0:

@@ -29,6 +29,7 @@ from torch import Tensor
 from torch.profiler import record_function
 
 from vls.policies.base import DenoisingPolicy
+from vls.steering.task_space import TaskSpaceStep
 
 NormalizedReward = Callable[[Tensor], Tensor]  # normalized chunk (B, T, D) -> reward (B,)
 
@@ -78,12 +79,15 @@ class Scored:
 def score_particles(
     policy: DenoisingPolicy, x: Tensor, time: int | float, cond: Tensor,
     reward: NormalizedReward | None, *, score_on: str, need_reward: bool, need_grad: bool,
+    task_space: TaskSpaceStep | None = None,
 ) -> Scored:
     """Base prediction at ``x (B, T, D)`` plus, when asked, the reward and its gradient.
 
     ``score_on="noisy"`` scores ``x`` itself; ``"x0"`` scores the clean estimate (through the
     network when a gradient is needed); ``"x0_direct"`` scores the clean estimate with the
-    network output held constant. Failures of the reward come back in ``error``.
+    network output held constant. With ``task_space`` (``vls.steering.task_space``) the gradient is
+    its damped least-squares step at the scored chunk, mapped back to ``x`` through the
+    estimate. Failures of the reward come back in ``error``.
     """
     if reward is None or not (need_reward or need_grad):
         return Scored(base_prediction(policy, x, time, cond))
@@ -112,10 +116,15 @@ def score_particles(
             target = clean_estimate(policy, xg, out, time)
         try:
             with record_function("steer/reward"):
-                r = reward(target)
+                if task_space is None:
+                    r = reward(target)
+                else:
+                    r, step = task_space(target)
                 if not isinstance(r, Tensor) or tuple(r.shape) != (B,):
                     return Scored(out.detach(), error=_shape_error(r, B))
-                if r.requires_grad:
+                if task_space is not None:
+                    g = step if target is xg else torch.autograd.grad(target, xg, step)[0]
+                elif r.requires_grad:
                     (g,) = torch.autograd.grad(r.sum(), xg, allow_unused=True)
                 else:
                     g = None

@@ -56,6 +56,7 @@ from vls.steering.resampling import (
     should_resample,
     update_log_weights,
 )
+from vls.steering.task_space import TaskSpaceStep
 
 logger = logging.getLogger(__name__)
 
@@ -216,6 +217,10 @@ def steer(
         raise ValueError(f"generator is on {generator.device} but cond is on {dev}; create it "
                          f"with torch.Generator(device={str(dev)!r})")
     reward = None if reward_fn is None else normalized_reward(policy, adapter, reward_fn, action_reward)
+    task_space = None
+    if guide and cfg.precondition == "task_space":
+        task_space = TaskSpaceStep(policy, adapter, reward_fn, action_reward,
+                                   damping=cfg.precondition_damping)
     grid = time_grid(policy, cfg.num_steps)
     n_steps, M = len(grid), cfg.inner_steps(policy.kind)
     rbf_steps = round(cfg.rbf_early_fraction * n_steps) if cfg.rbf and cfg.rbf_coef > 0 else 0
@@ -231,7 +236,7 @@ def steer(
     def score(x_now: Tensor, time) -> Scored:
         nonlocal guide, use_fk
         s = score_particles(policy, x_now, time, cond, reward, score_on=cfg.score_on,
-                            need_reward=use_fk, need_grad=guide)
+                            need_reward=use_fk, need_grad=guide, task_space=task_space)
         if s.error is not None:
             msg = f"guidance and FK off for the rest of this chunk: {s.error}"
             logger.warning(msg)
