@@ -84,6 +84,11 @@ class RunConfig:
     threads: torch CPU threads (results are bit-identical only for the same count).
     record: write ``recording.h5`` (needed by ``vls replay``); transcript and keypoint PNG are
         always written when an output folder is given.
+    max_joint_step: bound on how far each executed joint target may move from the previous one
+        [rad per control step], the joint-speed limit of a position-controlled arm (the scripted
+        demonstrations move at most ~0.09); 0 = off. It applies to every method alike: a steered
+        chunk whose first targets lie far from the arm (the first chunk of a carry, pulled to the
+        plate) is then followed at that speed instead of in one swing that throws a held cube.
     reperceive_on_retry: when the controller starts retrying a grasp (``StageController.reopen``
         turns on: a grasp closed on nothing, an object lost), run perception again on the
         current frame and move each object's first-frame keypoints by the shift of its
@@ -105,6 +110,7 @@ class RunConfig:
     action_steps: int = 0
     threads: int = 1
     record: bool = True
+    max_joint_step: float = 0.0
     reperceive_on_retry: bool = False
     video: VideoConfig = field(default_factory=VideoConfig)
     steering: SteeringConfig = field(default_factory=SteeringConfig)
@@ -134,6 +140,8 @@ class RunConfig:
             raise ValueError("max_steps and action_steps must be >= 0 (0 = the task's / policy's default)")
         if self.threads < 1:
             raise ValueError(f"threads must be >= 1, got {self.threads}")
+        if self.max_joint_step < 0:
+            raise ValueError(f"max_joint_step must be >= 0 (0 = off), got {self.max_joint_step}")
         targets_for(self.task, self.instruction, self.targets)  # the instruction must name a target
 
     @property
@@ -282,6 +290,16 @@ def sample_chunk(policy, adapter, program, kp_t, obs: dict, stage: int, lam: flo
     res = steer(policy, cond, reward_fn, adapter if program is not None else None, steer_cfg,
                 lam=lam, generator=gen, action_reward=action_reward)
     return res, 1000.0 * (time.perf_counter() - t0)
+
+
+def limit_joint_step(action: np.ndarray, previous: np.ndarray, max_step: float) -> np.ndarray:
+    """``action (8,)`` with its 7 joint targets moved at most ``max_step`` [rad] from
+    ``previous (7,)``, joint by joint; the gripper command is kept. ``max_step`` 0: unchanged."""
+    if max_step <= 0:
+        return action
+    out = action.copy()
+    out[:7] = previous + np.clip(action[:7] - previous, -max_step, max_step)
+    return out
 
 
 def grasp_hold_for(steer_cfg: SteeringConfig, controller) -> tuple[float, GripperGoal]:
@@ -439,6 +457,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
 
     # 4. chunks
     obs = env.observation()
+    joints = np.asarray(obs["qpos"], dtype=np.float64)  # the last joint target sent (or the arm)
     step, chunk_i, chunk_ms, stages_seen = 0, 0, [], []
     while step < max_steps and not decided(env):
         stage = controller.stage if controller else 0
@@ -463,6 +482,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
             "warnings": list(res.warnings), "ms": chunk_ms[-1],
         })
         for a in chunk[:n_exec]:
+            a = limit_joint_step(a, joints, cfg.max_joint_step)
             if video is not None:
                 rgb = env.render(camera=vid.camera, width=vid.width, height=vid.height, modalities=("rgb",))["rgb"]
                 cam = env.camera(vid.camera, vid.width, vid.height)
@@ -472,6 +492,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
                                               f"step {step} chunk {chunk_i}"], scale=vid.scale))
             rec.add_step(obs, a, {"qpos": env.data.qpos.copy(), "qvel": env.data.qvel.copy(), "ctrl": env.data.ctrl.copy()})
             obs = env.step(a)
+            joints = env.last_action[:7]  # as sent: clipped to the joint limits
             step += 1
             if step >= max_steps or decided(env):
                 break

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from vls.config import to_dict
-from vls.runner import build_run_config, chunk_seed, run_episodes, targets_for
+from vls.runner import build_run_config, chunk_seed, limit_joint_step, run_episodes, targets_for
 
 
 @pytest.fixture(scope="module")
@@ -62,6 +62,29 @@ def test_chunk_seeds_are_fixed_and_distinct():
     seeds = [chunk_seed(s, c) for s in range(5) for c in range(20)]
     assert len(set(seeds)) == len(seeds) and all(0 <= s < 2**63 for s in seeds)
     assert chunk_seed(3, 4) == chunk_seed(3, 4)
+
+
+def test_joint_step_limit_bounds_each_joint_and_keeps_the_gripper():
+    previous = np.zeros(7)
+    action = np.array([0.5, -0.5, 0.05, -0.05, 0.0, 0.2, -0.3, 0.7])
+    limited = limit_joint_step(action, previous, 0.1)
+    np.testing.assert_allclose(limited, [0.1, -0.1, 0.05, -0.05, 0.0, 0.1, -0.1, 0.7])
+    assert limit_joint_step(action, previous, 0.0) is action
+    with pytest.raises(ValueError, match="max_joint_step"):
+        build_run_config(None, ["max_joint_step=-0.1"])
+
+
+def test_executed_joint_targets_respect_the_step_limit(tmp_path, tiny_checkpoint):
+    from vls.recording import read_recording
+
+    cfg = _tiny(tiny_checkpoint, "method=vls", "seed=2", "video.enabled=false", "max_joint_step=0.02")
+    run_episodes(cfg, tmp_path, progress=False)
+    rec = read_recording(tmp_path / "episodes" / "0000")
+    steps = rec["steps"]
+    sent = np.concatenate([steps["obs"]["qpos"][:1], steps["action"][:, :7]])
+    assert np.abs(np.diff(sent, axis=0)).max() <= 0.02 + 1e-6
+    chunk = rec.chunks[0]["chunk"]
+    assert np.abs(chunk[0, :7] - steps["obs"]["qpos"][0]).max() > 0.02, "the limit was exercised"
 
 
 def test_base_episodes_write_every_output_and_replay_exactly(tmp_path, tiny_checkpoint):
