@@ -85,10 +85,11 @@ class RunConfig:
     record: write ``recording.h5`` (needed by ``vls replay``); transcript and keypoint PNG are
         always written when an output folder is given.
     max_joint_step: bound on how far each executed joint target may move from the previous one
-        [rad per control step], the joint-speed limit of a position-controlled arm (the scripted
-        demonstrations move at most ~0.09); 0 = off. It applies to every method alike: a steered
-        chunk whose first targets lie far from the arm (the first chunk of a carry, pulled to the
-        plate) is then followed at that speed instead of in one swing that throws a held cube.
+        [rad per control step], the joint-speed limit of a position-controlled arm (default 0.1,
+        1 rad/s; the scripted demonstrations move at most ~0.09); 0 = off. It applies to every
+        method alike: a steered chunk whose first targets lie far from the arm (the first chunk
+        of a carry, pulled to the plate) is then followed at that speed instead of in one swing
+        that throws a held cube. Recordings keep the executed (limited) actions.
     reperceive_on_retry: when the controller starts retrying a grasp (``StageController.reopen``
         turns on: a grasp closed on nothing, an object lost), run perception again on the
         current frame and move each object's first-frame keypoints by the shift of its
@@ -110,7 +111,7 @@ class RunConfig:
     action_steps: int = 0
     threads: int = 1
     record: bool = True
-    max_joint_step: float = 0.0
+    max_joint_step: float = 0.1
     reperceive_on_retry: bool = False
     video: VideoConfig = field(default_factory=VideoConfig)
     steering: SteeringConfig = field(default_factory=SteeringConfig)
