@@ -1,7 +1,7 @@
 # issue 6: full VLS on place_cube with the executed joint targets rate-limited to 0.1 rad per
 # control step (max_joint_step, vls/runner.py) in the four conditions, on the seeds of
 # place_xy_weight (1000+), tabletop preset, mock VLM. Compare with its vls rows (measured without
-# the limit). Touch was not re-run with the limit.
+# the limit). Touch: touch_joint_step.yaml.
 #   vls eval --suite configs/suites/joint_step.yaml --workers 2 --out outputs/steering_eval/joint_step
 name: joint_step
 tasks:
