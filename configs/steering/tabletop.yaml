@@ -21,6 +21,12 @@
 # - guidance_x0_clip stays off: 0.1 (diffusion) gives demonstration-like joint speeds (<= 0.09
 #   rad per step instead of ~0.19) and guards the last low-noise steps against overshoot, at
 #   ~50% longer touch episodes under `position`; 0.05 is too slow for flow policies (M = 1).
+# - precondition task_space (not in the paper; vls/steering/task_space.py): the reward's gradient
+#   over joint targets moves the arm's stiffest joints first; the damped least-squares step moves
+#   the gripper along the reward's gradient in space. With the joint-speed limit, measured on
+#   seeds 1000+ (README): place_cube 100 / 90 / 80 / 96% (none / position / distractor / swap)
+#   against 98 / 84 / 68 / 94% with the plain gradient, in ~30 more steps per episode; touch_cube
+#   the same successes, in 27 instead of 34 steps under position.
 # - grasp_hold 0.05 m^2 (not in Table 2; vls/steering/grasp_hold.py): while the fingers hold an
 #   object and the stage's normalized reward is below controller.release_progress (0.8), a chunk
 #   that opens the gripper fully costs as much as a 22 cm miss, so the steered place policy
@@ -32,6 +38,7 @@ steering:
   lambda_max: 10000.0     # max guidance scale, for rewards in m^2 (Table 2: 100)
   guidance_clip: 1.0      # RMS bound of the guidance correction per element (epsilon units)
   score_on: x0_direct     # reward on the clean estimate, network output held constant
+  precondition: task_space  # guidance moves the gripper along the reward's gradient (see above)
   rbf_coef: 20.0          # RBF repulsion coefficient (Table 2)
   fk_tau: 0.003           # FK temperature, m^2 (the paper: 1)
   clip_x0: 1.5            # bound on x0 estimates, normalized units (data range = 1)

@@ -12,4 +12,4 @@ methods: [vls-no-grad, vls-no-fk, vls-no-rbf, vls-no-hold, vls-no-mcmc, vls-fixe
 policies: [diffusion]
 episodes: 50
 seed: 1000
-overrides: ["preset=tabletop", "max_joint_step=0"]
+overrides: ["preset=tabletop", "max_joint_step=0", "steering.precondition=none"]

@@ -14,4 +14,4 @@ methods: [base, vls]
 policies: [diffusion]
 episodes: 50
 seed: 1000
-overrides: ["preset=tabletop", "max_joint_step=0"]
+overrides: ["preset=tabletop", "max_joint_step=0", "steering.precondition=none"]

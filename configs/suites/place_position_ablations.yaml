@@ -10,4 +10,4 @@ methods: [vls-no-fk, vls-no-rbf, vls-no-hold, vls-fixed-lambda, vls-single-thres
 policies: [diffusion]
 episodes: 50
 seed: 1000
-overrides: ["preset=tabletop", "max_joint_step=0"]
+overrides: ["preset=tabletop", "max_joint_step=0", "steering.precondition=none"]

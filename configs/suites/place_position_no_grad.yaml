@@ -10,4 +10,4 @@ methods: [vls-no-grad]
 policies: [diffusion]
 episodes: 50
 seed: 1000
-overrides: ["preset=tabletop", "max_joint_step=0"]
+overrides: ["preset=tabletop", "max_joint_step=0", "steering.precondition=none"]

@@ -10,4 +10,4 @@ methods: [vls]
 policies: [diffusion]
 episodes: 50
 seed: 1000
-overrides: ["preset=tabletop", "max_joint_step=0.1"]
+overrides: ["preset=tabletop", "max_joint_step=0.1", "steering.precondition=none"]

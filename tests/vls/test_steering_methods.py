@@ -81,6 +81,13 @@ def test_tabletop_preset_is_loadable_and_baselines_keep_the_plain_clip():
         assert resolve_method(name, s, c)[0].clip_x0 == s.clip_x0, name
 
 
+def test_tabletop_preset_guides_in_task_space_and_itps_keeps_the_plain_gradient():
+    s, c = load_preset("tabletop")
+    assert s.precondition == "task_space"
+    assert resolve_method("vls-no-fk", s, c)[0].precondition == "task_space"
+    assert resolve_method("itps", s, c)[0].precondition == "none"  # ITPS guides with ∇R itself
+
+
 def test_config_round_trip_and_validation():
     s = SteeringConfig(rbf_kernel="median", resample="systematic", guidance_clip=0.5)
     assert from_dict(SteeringConfig, to_dict(s)) == s

@@ -103,12 +103,24 @@ def test_adapters_without_a_jacobian_are_refused_with_a_clear_error():
     pol = GaussianMixturePolicy([[-0.5, 0.0], [0.5, 0.0]], [0.1, 0.1], [0.5, 0.5])
     cfg = SteeringConfig(batch_size=4, num_steps=3, precondition="task_space")
     with pytest.raises(ValueError, match="trajectory_and_jacobian"):
-        steer(pol, pol.encode(), lambda tr: -tr[..., 0].sum(-1), PlanarTrajectory(), cfg,
-              generator=torch.Generator().manual_seed(0))
+        steer(pol, pol.encode(), lambda tr: -tr[..., 0].sum(-1), lambda a: PlanarTrajectory()(a),
+              cfg, generator=torch.Generator().manual_seed(0))
     with pytest.raises(ValueError, match="precondition_damping"):
         SteeringConfig(precondition="task_space", precondition_damping=0.0)
     with pytest.raises(ValueError, match="precondition"):
         SteeringConfig(precondition="joint_space")
+
+
+@pytest.mark.parametrize("dim", [2, 4])
+def test_the_toy_adapter_jacobian_matches_autograd(dim):
+    a = torch.randn(2, 3, dim, generator=torch.Generator().manual_seed(dim), dtype=torch.float64)
+    traj, jac = PlanarTrajectory().trajectory_and_jacobian(a)
+    k = min(dim, 3)
+    full = torch.autograd.functional.jacobian(PlanarTrajectory(), a)  # (2, 3, 3, 2, 3, dim)
+    for b in range(2):
+        for t in range(3):
+            assert torch.equal(jac[b, t], full[b, t, :, b, t, :k])
+    assert torch.equal(traj, PlanarTrajectory()(a))
 
 
 def test_steering_in_task_space_lands_closer_than_the_plain_gradient():

@@ -22,7 +22,7 @@ outside the training region need. Plug-ins add names with
 | ``vls-single-threshold`` | one switching threshold instead of the Schmitt trigger |
 | ``vls-no-hold`` | no reward on the gripper channel: no grasp hold, no reopening for a retried grasp (``steering.grasp_hold = 0``) |
 | ``best-of-n`` | B samples of the frozen policy's plain sampler (clip ±1), the best by the same reward: no guidance, FK, RBF, MCMC |
-| ``itps`` | gradient guidance (with MCMC, ITPS's stochastic sampling) at a fixed λ, no FK, no RBF |
+| ``itps`` | plain gradient guidance (with MCMC, ITPS's stochastic sampling) at a fixed λ, no FK, no RBF, no task-space step |
 """
 
 from __future__ import annotations
@@ -118,4 +118,5 @@ def _best_of_n(s, c):
 
 @register_method("itps")
 def _itps(s, c):
-    return replace(s, guidance=True, fk=False, rbf=False), replace(c, adaptive=False)
+    return (replace(s, guidance=True, fk=False, rbf=False, precondition="none"),
+            replace(c, adaptive=False))

@@ -138,3 +138,10 @@ class PlanarTrajectory:
         if k < 3:
             out = torch.cat([out, actions.new_zeros(*actions.shape[:-1], 3 - k)], dim=-1)
         return out
+
+    def trajectory_and_jacobian(self, actions: Tensor) -> tuple[Tensor, Tensor]:
+        """The trajectory and its constant per-step Jacobian ``(B, T, 3, min(D, 3))``: ones on
+        the diagonal (as ``JointToEETrajectory.trajectory_and_jacobian``, for task-space guidance)."""
+        k = min(actions.shape[-1], 3)
+        eye = torch.eye(3, k, dtype=actions.dtype, device=actions.device)
+        return self(actions).detach(), eye.expand(*actions.shape[:-1], 3, k)
