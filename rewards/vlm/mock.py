@@ -16,9 +16,13 @@ format (``num_stages``, ``stageN_guidance(keypoints, action_sequence)`` returnin
   height error (``funnel_xy_weight``): with equal weights, hovering at the funnel's rim, where
   the height target is still high, scored better than hovering over X, and steering stalled
   there, 2-3 cm from X. Stage 2 pulls the xy position to Y's estimated centre at every point
-  and the height first to a hover point above Y, then (last 40%) down to the release height:
-  Y's highest keypoint plus half of X's height (X's highest keypoint above the lowest keypoint
-  of the scene, which stands in for the table), plus 1 cm.
+  and the height to a hover point 10 cm above the release height while the gripper is more
+  than 3 cm from Y's centre horizontally, falling (quartically, flat near the centre) to the
+  release height as it comes over Y: Y's highest keypoint plus half of X's height (X's highest
+  keypoint above the lowest keypoint of the scene, which stands in for the table), plus 1 cm.
+  The descent is gated by place, not by time: a chunk is executed only up to its middle
+  (``action_steps`` of ``horizon``), and with "hover, then (last 40% of the chunk) lower" every
+  executed half-chunk hovered, so the arm hovered over Y until the grasp hold let the cube drop.
 
 Stage queries are answered from the request: ``reward_low`` -> reinforce the stage;
 ``reward_high`` on a grasp stage -> keep it with guidance off (the policy closes the gripper);
@@ -47,6 +51,7 @@ from rewards.vlm.registry import register_backend
 from rewards.vlm.schema import RewardRequest, StageRequest
 
 HOVER_M = 0.10  # hover height above the release point during transport, metres
+PLACE_FUNNEL_M = 0.03  # horizontal distance to the destination's centre inside which the descent starts
 APPROACH_M = 0.03  # fingertips above the object's top while not yet over it, metres
 FUNNEL_M = 0.02  # horizontal distance to the grasp point inside which the descent starts, metres
 CLEARANCE_M = 0.01  # released object's bottom above the destination's top, metres
@@ -100,8 +105,12 @@ def stage{n}_guidance(keypoints, action_sequence):
     dest_center = keypoints[dest_idx].mean(dim=0){offset}
     release_z = dest_center[2] + {dz_low:.3f}
     hover_z = dest_center[2] + {dz_high:.3f}
-    z_target = torch.where(timesteps >= final_start, release_z, hover_z)
     xy_dist = torch.norm(action_sequence[..., :2] - dest_center[:2], dim=-1)
+    # height target: the hover height until the gripper is within {funnel:.3f} m of the centre
+    # horizontally, then down to the release height, flat near the centre (gated on a detached
+    # distance, as the grasp): the chunk lowers the object as soon as it is over the {dest}
+    over = torch.clamp(xy_dist.detach() / {funnel:.3f}, max=1.0) ** 4
+    z_target = release_z + (hover_z - release_z) * over
     z_dist = torch.abs(action_sequence[..., 2] - z_target)
     reward = -((xy_dist ** 2 + z_dist ** 2) * weights).sum(dim=1)
     return reward.mean()
@@ -167,7 +176,7 @@ def place_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
         + "\n"
         + _PLACE.format(n=2, comment=f"place: xy over the {parsed.destination}, hover, then lower",
                         weights=_WEIGHTS.format(late=0.6), idx=dst, offset=dest_offset, dz_low=dz_low,
-                        dz_high=dz_low + HOVER_M)
+                        dz_high=dz_low + HOVER_M, funnel=PLACE_FUNNEL_M, dest=parsed.destination)
     )
 
 

@@ -95,6 +95,24 @@ def test_hold_steers_the_gripper_channel_closed(kind, lam):
     assert closed_share(kind, 3.0, lam) >= 0.95
 
 
+def test_the_controller_reads_the_stage_reward_without_the_hold_term():
+    """Selection and FK score the hold term; ``res.reward`` (what Eq. 8/9 and ``keep_closed``
+    read) is the stage program's alone, so the hold cannot keep the progress down by itself."""
+    pol = GaussianMixturePolicy(MEANS, STDS, WEIGHTS)
+
+    def stage(traj):  # (B,): the chunk's x against 0.3
+        return -(traj[:, :, 0] - 0.3).pow(2).mean(-1)
+
+    hold = grasp_hold_reward(3.0)
+    res = steer(pol, pol.encode(), stage, PlanarTrajectory(), SteeringConfig(batch_size=8, score_on="x0_direct"),
+                lam=1.0, generator=torch.Generator().manual_seed(0), action_reward=hold)
+    assert torch.allclose(res.stage_rewards, stage(PlanarTrajectory()(res.particles)))
+    assert torch.allclose(res.rewards, res.stage_rewards + hold(res.particles))
+    assert res.reward == pytest.approx(float(res.stage_rewards[res.best_index]))
+    assert res.best_index == int(res.rewards.argmax())  # selection keeps the hold term
+    assert (res.rewards < res.stage_rewards).any()  # some particle opens: the two differ
+
+
 def test_steer_refuses_an_action_reward_without_a_stage_reward():
     pol = GaussianMixturePolicy(MEANS, STDS, WEIGHTS)
     cfg = SteeringConfig(batch_size=1, guidance=False, fk=False, rbf=False, mcmc_steps=1)

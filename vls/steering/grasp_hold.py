@@ -19,7 +19,9 @@ units (the tabletop programs return negative squared distances in m², so ``w = 
 fully opening chunk cost as much as a 22 cm miss). Guidance then pushes the gripper channel
 closed like any other reward gradient, and FK resampling and best-of-B selection prefer the
 particles that keep holding. Once the stage is that close to its goal the term is dropped and
-the policy releases where it was trained to.
+the policy releases where it was trained to. The progress is read from the stage program's
+reward alone (``SteeringResult.reward``): with ``R_hold`` in it, a policy that wants to release
+over the goal would keep its own progress below the threshold, and the hold on.
 
 The same channel reopens the fingers for a new grasp. When the stage decision on a gripper
 trigger was to retry (a grasp that closed on nothing, an object that slipped out;

@@ -73,7 +73,9 @@ class SteeringResult:
     chunk: ``(T, D)`` environment actions of the chosen particle (``particles[best_index]``).
     particles: ``(B, T, D)`` environment actions of all final particles.
     best_index: which particle was chosen.
-    rewards: ``(B,)`` final rewards of the particles (NaN where the reward was unusable).
+    rewards: ``(B,)`` final rewards of the particles, ``action_reward`` included: what FK and
+        selection use (NaN where the reward was unusable).
+    stage_rewards: ``(B,)`` the same without ``action_reward``: the stage program's own reward.
     weights: ``(B,)`` final normalized FK weights (uniform without FK).
     traj: ``(B, T, 3)`` end-effector trajectories of the particles (adapter output), or None.
     trace: per-denoising-step tensors ``(n_steps,)``: ``time`` (k or t), ``reward_mean``,
@@ -88,6 +90,7 @@ class SteeringResult:
     particles: Tensor
     best_index: int
     rewards: Tensor
+    stage_rewards: Tensor
     weights: Tensor
     traj: Tensor | None
     trace: dict[str, Tensor]
@@ -95,8 +98,10 @@ class SteeringResult:
 
     @property
     def reward(self) -> float:
-        """Final reward of the chosen particle (what the controller's Eq. 8/9 read)."""
-        return float(self.rewards[self.best_index])
+        """The stage program's final reward of the chosen particle (what the controller's
+        Eq. 8/9 read). A term on the actions (the grasp hold) is left out: it would hold the
+        stage's progress down while it acts, and so keep itself on."""
+        return float(self.stage_rewards[self.best_index])
 
 
 def time_grid(policy: DenoisingPolicy, num_steps: int) -> list[tuple[int | float, int | float]]:
@@ -277,7 +282,10 @@ def steer(
             x = x.clamp(-cfg.clip_output, cfg.clip_output)
         with torch.no_grad():
             actions = policy.unnormalize(x)
-            traj, final_r = _final_scores(adapter, reward_fn, actions, warnings, action_reward)
+            traj, stage_r = _final_scores(adapter, reward_fn, actions, warnings)
+            final_r = stage_r
+            if stage_r is not None and action_reward is not None:
+                final_r = stage_r + action_reward(actions).detach().to(stage_r.dtype)
         if use_fk and final_r is not None and bool(torch.isfinite(final_r).all()):
             log_w, _ = update_log_weights(log_w, final_r, r_prev, tau=cfg.fk_tau,
                                           potential=cfg.fk_potential)
@@ -288,17 +296,18 @@ def steer(
              for k, v in rows.items()}
     trace["guidance_disabled"] = torch.tensor(bool(warnings))
     trace["num_resamples"] = trace["resampled"].sum()
-    rewards = torch.full((B,), float("nan")) if final_r is None else final_r.detach().cpu()
+    unusable = torch.full((B,), float("nan"))
     return SteeringResult(
         chunk=actions[best].detach(), particles=actions.detach(), best_index=best,
-        rewards=rewards, weights=weights.detach().cpu(),
+        rewards=unusable if final_r is None else final_r.detach().cpu(),
+        stage_rewards=unusable if stage_r is None else stage_r.detach().cpu(),
+        weights=weights.detach().cpu(),
         traj=None if traj is None else traj.detach(), trace=trace, warnings=warnings,
     )
 
 
-def _final_scores(adapter, reward_fn, actions: Tensor, warnings: list[str], action_reward=None):
-    """Adapter trajectory and final rewards of the clean chunks (plus ``action_reward``); rewards
-    None when unusable."""
+def _final_scores(adapter, reward_fn, actions: Tensor, warnings: list[str]):
+    """Adapter trajectory and the stage rewards of the clean chunks; rewards None when unusable."""
     if adapter is None:
         return None, None
     try:
@@ -328,8 +337,6 @@ def _final_scores(adapter, reward_fn, actions: Tensor, warnings: list[str], acti
         logger.warning(msg)
         warnings.append(msg)
         r = torch.where(torch.isfinite(r), r, torch.full_like(r, float("nan")))
-    if action_reward is not None:
-        r = r + action_reward(actions).detach().to(r.dtype)
     return traj, r
 
 
