@@ -24,9 +24,9 @@
 # - precondition task_space (not in the paper; vls/steering/task_space.py): the reward's gradient
 #   over joint targets moves the arm's stiffest joints first; the damped least-squares step moves
 #   the gripper along the reward's gradient in space. With the joint-speed limit, measured on
-#   seeds 1000+ (README): place_cube 100 / 90 / 80 / 96% (none / position / distractor / swap)
-#   against 98 / 84 / 68 / 94% with the plain gradient, in ~30 more steps per episode; touch_cube
-#   the same successes, in 27 instead of 34 steps under position.
+#   seeds 1000+ before the place program's release gate (README): place_cube 100 / 90 / 80 / 96%
+#   (none / position / distractor / swap) against 98 / 84 / 68 / 94% with the plain gradient;
+#   touch_cube the same successes, in 27 instead of 34 steps under position.
 # - grasp_hold 0.05 m^2 (not in Table 2; vls/steering/grasp_hold.py): while the fingers hold an
 #   object and the stage's normalized reward is below controller.release_progress (0.8), a chunk
 #   that opens the gripper fully costs as much as a 22 cm miss, so the steered place policy
