@@ -26,7 +26,9 @@
 #   the gripper along the reward's gradient in space. With the joint-speed limit, measured on
 #   seeds 1000+ before the place program's release gate (README): place_cube 100 / 90 / 80 / 96%
 #   (none / position / distractor / swap) against 98 / 84 / 68 / 94% with the plain gradient;
-#   touch_cube the same successes, in 27 instead of 34 steps under position.
+#   touch_cube the same successes, in 27 instead of 34 steps under position. With the flow
+#   policies (M = 1) it matters more: touch 100 / 100% against 86 / 74% (none / position),
+#   place 92 / 72% against 50 / 28%.
 # - grasp_hold 0.05 m^2 (not in Table 2; vls/steering/grasp_hold.py): while the fingers hold an
 #   object and the stage's normalized reward is below controller.release_progress (0.8), a chunk
 #   that opens the gripper fully costs as much as a 22 cm miss, so the steered place policy
