@@ -21,6 +21,8 @@ and reused across episodes (``parts_for``).
 from __future__ import annotations
 
 import dataclasses
+import functools
+import hashlib
 import json
 import logging
 import statistics
@@ -621,6 +623,29 @@ def job_config(job) -> RunConfig:
     data.update(task=job.task, instruction=job.instruction, perturbation=job.perturbation,
                 method=job.method, policy=job.policy, seed=job.seed, episodes=1)
     return from_dict(RunConfig, data)
+
+
+def job_fingerprint(job) -> str:
+    """What a stored ``vls eval`` result depends on beyond its job and the code: the resolved
+    run config (preset files and overrides applied; the seed left out) and the policy weights.
+    A 16-hex-digit digest."""
+    from vls.policies.checkpoint import WEIGHTS_FILE, resolve_checkpoint
+
+    cfg = job_config(job)
+    data = to_dict(cfg)
+    data.pop("seed")
+    digest = hashlib.sha1(json.dumps(data, sort_keys=True, default=str).encode())
+    weights = resolve_checkpoint(cfg.checkpoint) / WEIGHTS_FILE
+    stat = weights.stat()
+    digest.update(_file_digest(str(weights), stat.st_size, stat.st_mtime_ns).encode())
+    return digest.hexdigest()[:16]
+
+
+@functools.lru_cache(maxsize=64)
+def _file_digest(path: str, size: int, mtime_ns: int) -> str:
+    """SHA-1 of a file's bytes; ``size`` and ``mtime_ns`` only key the cache."""
+    with open(path, "rb") as f:
+        return hashlib.file_digest(f, "sha1").hexdigest()
 
 
 def run_episode_job(job, episode_dir: Path | None) -> dict[str, Any]:

@@ -47,6 +47,28 @@ def test_eval_command_runs_real_episodes_and_resumes(suite_file, tmp_path, capsy
     assert "0 episode(s) run" in again and "4 reused" in again
 
 
+def test_job_fingerprint_follows_the_resolved_config_and_the_weights(suite_file, tmp_path):
+    import dataclasses
+    import shutil
+
+    from vls.evaluation import load_suite, make_jobs
+    from vls.runner import job_fingerprint
+
+    job, other_seed = make_jobs(load_suite(suite_file))[:2]
+    assert other_seed.seed != job.seed
+    assert job_fingerprint(other_seed) == job_fingerprint(job)
+    retuned = dataclasses.replace(job, overrides=job.overrides + ("steering.clip_x0=2.0",))
+    assert job_fingerprint(retuned) != job_fingerprint(job)
+    copy = tmp_path / "ckpt"
+    shutil.copytree(job.policy, copy)
+    moved = dataclasses.replace(job, policy=str(copy))
+    same_weights = job_fingerprint(moved)
+    weights = copy / "model.safetensors"
+    data = weights.read_bytes()
+    weights.write_bytes(data[:-1] + bytes([data[-1] ^ 1]))
+    assert job_fingerprint(moved) != same_weights
+
+
 @pytest.mark.slow
 def test_real_episodes_agree_on_local_pool_and_ray(suite_file, tmp_path):
     pytest.importorskip("ray")

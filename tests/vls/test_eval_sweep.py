@@ -128,6 +128,31 @@ def test_interrupted_sweep_resumes_from_stored_episodes(tmp_path):
     assert changed["ran"] == 20
 
 
+def test_a_stored_episode_with_another_fingerprint_runs_again(tmp_path):
+    """A preset file edited or a policy retrained between runs (the job spec itself unchanged)."""
+    suite = _suite(perturbations=["none"])
+    ran: list[str] = []
+
+    def counting(job, episode_dir):
+        ran.append(job.key)
+        return fake_episode(job, episode_dir)
+
+    def print_of(version):
+        return lambda job: f"{version}:{job.method}"
+
+    first = run_suite(suite, tmp_path, LocalBackend(0), episode_fn=counting, fingerprint=print_of("a"),
+                      progress=False)
+    assert first["ran"] == 10
+    stored = json.loads(next((tmp_path / "episodes").rglob("0000.json")).read_text())
+    assert stored["fingerprint"] in ("a:base", "a:vls")
+    again = run_suite(suite, tmp_path, LocalBackend(0), episode_fn=counting, fingerprint=print_of("a"),
+                      progress=False)
+    assert again["ran"] == 0 and again["reused"] == 10
+    edited = run_suite(suite, tmp_path, LocalBackend(0), episode_fn=counting, fingerprint=print_of("b"),
+                       progress=False)
+    assert edited["ran"] == 10 and len(ran) == 20
+
+
 def test_process_pool_matches_in_process_and_survives_a_dead_worker(tmp_path):
     suite = _suite(perturbations=["none"], episodes=4)
     serial = run_suite(suite, tmp_path / "a", LocalBackend(0), episode_fn=fake_episode, progress=False)

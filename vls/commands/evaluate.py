@@ -18,7 +18,10 @@ cell: success rate with a Wilson 95% interval, mean steps, median chunk latency)
 results.png (bar chart) and cells/<cell>/summary.json. Episode i of every cell uses seed
 `seed + i` from the suite, so all methods meet the same scenes and either backend gives the
 same results. Finished episodes are stored one JSON each under DIR/episodes/: run the same
-command again after an interruption and only the missing episodes run. A crashed episode is
+command again after an interruption and only the missing episodes run. A stored episode made
+under another resolved run config (an edited preset file, other overrides) or other policy
+weights runs again; a change of code (e.g. the mock VLM's programs) is not detected: use a new
+--out for it. A crashed episode is
 recorded with its error (a failure) and the sweep goes on. --set applies to every episode's run
 config (e.g. --set steering.num_steps=5); --seed is ignored in favour of the suite's `seed`.
 

@@ -2,7 +2,7 @@
 
 Layout under the sweep's output folder::
 
-    episodes/<cell_id>/<NNNN>.json     {"job": {...}, "result": {...episode record...}}
+    episodes/<cell_id>/<NNNN>.json     {"job": {...}, "fingerprint": "...", "result": {...}}
     .running/<cell_id>__<NNNN>          present only while a worker runs that episode
 """
 
@@ -39,8 +39,9 @@ class ResultStore:
     def episode_dir(self, job: EpisodeJob) -> Path:
         return self.root / "cells" / job.cell_id / "episodes" / f"{job.episode:04d}"
 
-    def get(self, job: EpisodeJob) -> dict[str, Any] | None:
-        """The stored result of ``job``, or None when absent, unreadable, or from another job spec."""
+    def get(self, job: EpisodeJob, fingerprint: str | None = None) -> dict[str, Any] | None:
+        """The stored result of ``job``, or None when absent, unreadable, from another job spec,
+        or (when ``fingerprint`` is given) made under another resolved config or policy."""
         path = self.result_path(job)
         if not path.exists():
             return None
@@ -52,10 +53,14 @@ class ResultStore:
         if data.get("job") != job.to_dict():
             logger.info("stored result %s was made with other settings; the episode runs again", path)
             return None
+        if fingerprint is not None and data.get("fingerprint") != fingerprint:
+            logger.info("stored result %s was made with another preset or policy; the episode runs again", path)
+            return None
         return data.get("result")
 
-    def put(self, job: EpisodeJob, result: dict[str, Any]) -> None:
-        write_json_atomic(self.result_path(job), {"job": job.to_dict(), "result": result})
+    def put(self, job: EpisodeJob, result: dict[str, Any], fingerprint: str | None = None) -> None:
+        write_json_atomic(self.result_path(job), {"job": job.to_dict(), "fingerprint": fingerprint,
+                                                  "result": result})
 
     def was_running(self, job: EpisodeJob) -> bool:
         return self.marker_path(job).exists()

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -23,12 +24,19 @@ def default_episode_fn() -> EpisodeFn:
     return run_episode_job
 
 
+def default_fingerprint() -> Callable[[EpisodeJob], str]:
+    from vls.runner import job_fingerprint
+
+    return job_fingerprint
+
+
 def run_suite(
     suite: SuiteConfig,
     out_dir: str | Path,
     backend: Any,
     *,
     episode_fn: EpisodeFn | None = None,
+    fingerprint: Callable[[EpisodeJob], str] | None = None,
     retry_errors: bool = False,
     progress: bool = True,
 ) -> dict[str, Any]:
@@ -36,18 +44,32 @@ def run_suite(
 
     Completed episodes are stored one JSON each as they finish, so calling this again after an
     interruption runs only what is missing (and, with ``retry_errors``, the crashed ones).
+    ``fingerprint(job)`` names what a result depends on beyond the job itself (for the default
+    episode function: the resolved run config and the policy weights, ``job_fingerprint``); a
+    stored result with another fingerprint runs again, so an edited preset file or a retrained
+    policy never mixes old and new episodes in one cell. Computed once per cell; the seed and
+    episode index must not enter it.
     Returns ``{"rows", "results", "jobs", "ran", "reused", "wall_s"}``.
     """
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     save_config(suite, out / "suite.yaml")
     fn = episode_fn or default_episode_fn()
+    if fingerprint is None and episode_fn is None:
+        fingerprint = default_fingerprint()
     jobs = make_jobs(suite)
     store = ResultStore(out)
+    cell_prints: dict[str, str | None] = {}
+
+    def print_of(job: EpisodeJob) -> str | None:
+        if job.cell_id not in cell_prints:
+            cell_prints[job.cell_id] = fingerprint(job) if fingerprint else None
+        return cell_prints[job.cell_id]
+
     results: dict[str, dict[str, Any]] = {}
     todo: list[EpisodeJob] = []
     for job in jobs:
-        rec = store.get(job)
+        rec = store.get(job, print_of(job))
         if rec is not None and not (retry_errors and rec.get("error")):
             results[job.key] = rec
         else:
@@ -67,7 +89,7 @@ def run_suite(
 
     def on_result(job: EpisodeJob, rec: dict[str, Any]) -> None:
         nonlocal wins
-        store.put(job, rec)
+        store.put(job, rec, print_of(job))
         results[job.key] = rec
         wins += bool(rec["success"])
         if bar is not None:
