@@ -21,9 +21,9 @@ same results. Finished episodes are stored one JSON each under DIR/episodes/: ru
 command again after an interruption and only the missing episodes run. A stored episode made
 under another resolved run config (an edited preset file, other overrides) or other policy
 weights runs again; a change of code (e.g. the mock VLM's programs) is not detected: use a new
---out for it. A crashed episode is
-recorded with its error (a failure) and the sweep goes on. --set applies to every episode's run
-config (e.g. --set steering.num_steps=5); --seed is ignored in favour of the suite's `seed`.
+--out for it. A crashed episode is recorded with its error (a failure) and the sweep goes on.
+--set applies to every episode's run config (e.g. --set steering.num_steps=5); --seed is
+ignored in favour of the suite's `seed`.
 
 examples:
   vls eval --suite configs/suites/quick.yaml --out outputs/eval_quick
