@@ -13,8 +13,12 @@
 #   lambda_max then sets the strength of the late, low-noise steps, where the prior pulls back.
 # - score_on x0_direct: the reward of a noisy chunk of joint angles says little about where the
 #   arm will go; scoring the clean estimate does (without a backward pass through the network).
-# - clip_x0 / clip_output 1.5: normalized actions span the demonstrations' range [-1, 1]; targets
-#   outside the training region need joint angles up to ~1.4 (base and best-of-n keep 1.0).
+# - clip_x0 / clip_output 2.0 on the arm joints, clip_gripper 1.0: normalized actions span the
+#   demonstrations' range [-1, 1]; the scripted expert's joint targets for cubes beside the robot
+#   reach 1.7-1.9 under `position` (the touch data span less base rotation than the place data:
+#   +-0.27 against +-0.39 rad). The gripper command keeps its own range [0, 1]: with 2.0 on it
+#   too, place_cube lost 6 of 46 placements under `position` (5 dropped the cube on the carry);
+#   bounded at 1.0 it kept 5 of those 6 (README). Base and best-of-n keep 1.0 everywhere.
 # - fk_tau 0.003 m^2: with tau = 1 the potentials exp(R / tau) are flat (ESS ~ B, FK never acts).
 # - Schmitt thresholds 0.95 / 0.85 and Eq. 8 offset 0.9: the normalized progress of a touch is
 #   relative to the first chunk's reward, and at 0.8 the hand is still 5-10 cm away; the mock
@@ -44,8 +48,9 @@ steering:
   precondition: task_space  # guidance moves the gripper along the reward's gradient (see above)
   rbf_coef: 20.0          # RBF repulsion coefficient (Table 2)
   fk_tau: 0.003           # FK temperature, m^2 (the paper: 1)
-  clip_x0: 1.5            # bound on x0 estimates, normalized units (data range = 1)
-  clip_output: 1.5        # bound on the returned chunk, normalized units
+  clip_x0: 2.0            # bound on x0 estimates of the arm joints, normalized (data range = 1)
+  clip_output: 2.0        # bound on the returned chunk's arm joints, normalized units
+  clip_gripper: 1.0       # both bounds on the gripper channel: its command range [0, 1]
   grasp_hold: 0.05        # keep a held object held until the stage's goal, m^2 (0 = off; see below)
 controller:
   slope: 25.0             # sigmoid adaptive slope   (Eq. 8, see vls/controller.py; Table 2)

@@ -76,7 +76,7 @@ def test_tabletop_preset_is_loadable_and_baselines_keep_the_plain_clip():
     assert c.r_low < c.r_high
     for name in ("base", "best-of-n"):  # the frozen policy's own sampler, whatever the preset
         b, _ = resolve_method(name, s, c)
-        assert (b.clip_x0, b.clip_output) == (1.0, 1.0), name
+        assert (b.clip_x0, b.clip_output, b.clip_gripper) == (1.0, 1.0, None), name
     for name in ("vls", "itps", "vls-no-grad"):
         assert resolve_method(name, s, c)[0].clip_x0 == s.clip_x0, name
 

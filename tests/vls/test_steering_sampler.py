@@ -10,7 +10,7 @@ from vls.steering import SteeringConfig, steer
 from vls.steering.guidance import guidance_correction
 from vls.steering.repulsion import mean_pairwise_distance, repulsion
 from vls.steering.resampling import effective_sample_size
-from vls.steering.sampler import transition
+from vls.steering.sampler import action_bound, transition
 from vls.steering.toy import GaussianMixturePolicy, PlanarTrajectory, tilted_mixture
 
 MEANS, STDS, WEIGHTS = [[-0.5, 0.0], [0.5, 0.0]], [0.1, 0.1], [0.8, 0.2]
@@ -268,3 +268,29 @@ def test_select_best_and_sample():
     assert base.best_index == 0 and base.particles.shape == (1, 1, 2)
     with pytest.raises(ValueError, match="reward_fn"):
         run(pol, cfg, None)
+
+
+def push_every_channel_up(traj):
+    return traj[..., :2].sum(-1).mean(-1)
+
+
+@pytest.mark.parametrize("kind", ["diffusion", "flow"])
+def test_the_gripper_channel_has_its_own_bound(kind):
+    """A reward pulling both toy channels up: the arm channel stops at clip_output, beyond the
+    data's ±1, the last (gripper) channel at clip_gripper; without clip_gripper it follows the arm."""
+    pol = toy(kind)
+    cfg = SteeringConfig(batch_size=8, num_steps=6, fk=False, rbf=False, mcmc_steps=1,
+                         clip_x0=2.0, clip_output=2.0, clip_gripper=1.0)
+    top = run(pol, cfg, push_every_channel_up, lam=1e4).particles.amax(dim=(0, 1))
+    assert 1.5 < top[0] <= 2.0 and 0.99 < top[1] <= 1.0
+    same = run(pol, replace(cfg, clip_gripper=None), push_every_channel_up, lam=1e4)
+    assert same.particles[..., 1].max() > 1.5
+
+
+def test_action_bound_per_channel():
+    cfg = SteeringConfig(clip_gripper=1.0)
+    x = torch.zeros(2, 4, 3)
+    assert action_bound(2.0, cfg, x).tolist() == [2.0, 2.0, 1.0]
+    assert action_bound(None, cfg, x).tolist() == [math.inf, math.inf, 1.0]
+    assert action_bound(1.5, replace(cfg, clip_gripper=None), x).tolist() == [1.5, 1.5, 1.5]
+    assert action_bound(None, replace(cfg, clip_gripper=None), x) is None

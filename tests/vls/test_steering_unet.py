@@ -85,4 +85,6 @@ def test_tabletop_preset_steers_the_unet_toward_a_reward_in_square_metres(kind, 
     assert torch.equal(a.chunk, b.chunk) and not a.warnings
     unguided = steer(pol, cond, reach, adapter, plain, generator=torch.Generator().manual_seed(2))
     assert a.reward > unguided.reward
-    assert pol.normalize(a.particles).abs().max() <= s.clip_output + 1e-6
+    x = pol.normalize(a.particles)
+    assert x[..., :-1].abs().max() <= s.clip_output + 1e-6
+    assert x[..., -1].abs().max() <= s.clip_gripper + 1e-6

@@ -86,11 +86,12 @@ class DiffusionSchedule:
 
     def step(
         self, x_k: Tensor, eps: Tensor, k: int, k_next: int, *, eta: float = 0.0,
-        clip: float | None = None, generator: torch.Generator | None = None,
+        clip: float | Tensor | None = None, generator: torch.Generator | None = None,
     ) -> tuple[Tensor, Tensor]:
         """One reverse step ``k -> k_next`` (DDIM; ``eta=1`` with consecutive steps is DDPM).
 
-        Returns ``(x_{k_next}, x̂0)``. ``clip`` bounds x̂0 (actions are normalized to [-1, 1]).
+        Returns ``(x_{k_next}, x̂0)``. ``clip`` bounds x̂0 (actions are normalized to [-1, 1]):
+        one bound for all channels, or one per channel, ``(D,)``.
         """
         if not 0 <= k_next < k:
             raise ValueError(f"need 0 <= k_next < k, got k={k}, k_next={k_next}")

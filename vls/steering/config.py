@@ -26,7 +26,8 @@ Precondition = Literal["none", "task_space"]
 class SteeringConfig:
     """Options of ``vls.steering.steer``. The defaults are generic; the project's world runs the
     ``tabletop`` preset (``configs/steering/tabletop.yaml``: λ_max 1e4 with guidance_clip 1,
-    score_on x0_direct, fk_tau 0.003, clip_x0 / clip_output 1.5, Schmitt 0.95 / 0.85).
+    score_on x0_direct, fk_tau 0.003, clip_x0 / clip_output 2.0 with clip_gripper 1.0, Schmitt
+    0.95 / 0.85).
 
     batch_size: B particles denoised together (Table 2: 20, real world 10).
     num_steps: denoising steps per chunk (DDIM steps for diffusion, Euler steps for flow).
@@ -73,6 +74,11 @@ class SteeringConfig:
     eta: DDIM stochasticity for diffusion (0 deterministic, 1 DDPM-like); the same rule applies.
     clip_x0: bound on the diffusion clean-action estimate at every step (normalized units).
     clip_output: clamp of the final normalized chunk before ``unnormalize`` (as the plain sampler).
+    clip_gripper: the bound of both clips on the last action channel, the gripper command (by the
+        convention of ``vls.steering.grasp_hold``); ``None`` = the same as the arm's. Arm joint
+        targets may need to leave the demonstrations' range to reach a moved object; a gripper
+        command beyond its own range [0, 1] (1.0 normalized) does nothing in the arm but move
+        the reward and the grasp hold.
     select: "best" = the particle with the highest final reward; "sample" = one drawn by the final
         FK weights (or by exp(R / fk_tau) when FK is off).
     grasp_hold: weight of the grasp-hold reward on the gripper channel, in the reward program's
@@ -107,6 +113,7 @@ class SteeringConfig:
     eta: float = 1.0
     clip_x0: float | None = 1.0
     clip_output: float | None = 1.0
+    clip_gripper: float | None = None
     select: Select = "best"
     grasp_hold: float = 0.0
 
@@ -128,7 +135,7 @@ class SteeringConfig:
             raise ValueError(
                 f"steering.precondition_damping must be > 0, got {self.precondition_damping}"
             )
-        for name in ("guidance_clip", "guidance_x0_clip", "clip_x0", "clip_output"):
+        for name in ("guidance_clip", "guidance_x0_clip", "clip_x0", "clip_output", "clip_gripper"):
             value = getattr(self, name)
             if value is not None and value <= 0:
                 raise ValueError(f"steering.{name} must be > 0 or null, got {value}")

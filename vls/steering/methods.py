@@ -66,7 +66,8 @@ def resolve_method(
 @register_method("base")
 def _base(s, c):
     return (replace(s, batch_size=1, guidance=False, fk=False, rbf=False, mcmc_steps=1, eta=0.0,
-                    flow_noise=0.0, clip_x0=PLAIN_CLIP, clip_output=PLAIN_CLIP),
+                    flow_noise=0.0, clip_x0=PLAIN_CLIP, clip_output=PLAIN_CLIP,
+                    clip_gripper=None),
             replace(c, max_vlm_queries=0))
 
 
@@ -113,7 +114,8 @@ def _no_hold(s, c):
 @register_method("best-of-n")
 def _best_of_n(s, c):
     return (replace(s, guidance=False, fk=False, rbf=False, mcmc_steps=1, select="best", eta=0.0,
-                    flow_noise=0.0, clip_x0=PLAIN_CLIP, clip_output=PLAIN_CLIP), c)
+                    flow_noise=0.0, clip_x0=PLAIN_CLIP, clip_output=PLAIN_CLIP,
+                    clip_gripper=None), c)
 
 
 @register_method("itps")

@@ -113,6 +113,19 @@ def time_grid(policy: DenoisingPolicy, num_steps: int) -> list[tuple[int | float
     return list(zip(ts[:-1], ts[1:], strict=True))
 
 
+def action_bound(arm: float | None, cfg: SteeringConfig, x: Tensor) -> Tensor | None:
+    """Per-channel bound ``(D,)`` on normalized actions like ``x (..., D)``: ``arm`` on the joint
+    channels (``None`` = unbounded), ``cfg.clip_gripper`` (default: ``arm``) on the last one,
+    the gripper command; ``None`` when neither bounds anything."""
+    gripper = arm if cfg.clip_gripper is None else cfg.clip_gripper
+    if arm is None and gripper is None:
+        return None
+    bound = torch.full((x.shape[-1],), torch.inf if arm is None else arm, dtype=x.dtype, device=x.device)
+    if gripper is not None:
+        bound[-1] = gripper
+    return bound
+
+
 def transition(
     policy: DenoisingPolicy, x: Tensor, out: Tensor, time, time_next, cfg: SteeringConfig,
     generator: torch.Generator,
@@ -120,7 +133,8 @@ def transition(
     """One scheduler step of ``x (B, T, D)`` with the (guided) model output ``out``."""
     if policy.kind == "diffusion":
         x_next, _ = policy.schedule.step(
-            x, out, time, time_next, eta=cfg.eta, clip=cfg.clip_x0, generator=generator,
+            x, out, time, time_next, eta=cfg.eta, clip=action_bound(cfg.clip_x0, cfg, x),
+            generator=generator,
         )
     else:
         x_next, _ = policy.schedule.step(
@@ -278,8 +292,9 @@ def steer(
         x = x_next
 
     with record_function("steer/final"):
-        if cfg.clip_output is not None:
-            x = x.clamp(-cfg.clip_output, cfg.clip_output)
+        bound = action_bound(cfg.clip_output, cfg, x)
+        if bound is not None:
+            x = x.clamp(-bound, bound)
         with torch.no_grad():
             actions = policy.unnormalize(x)
             traj, stage_r = _final_scores(adapter, reward_fn, actions, warnings)
