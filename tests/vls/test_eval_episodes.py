@@ -57,7 +57,7 @@ def test_job_fingerprint_follows_the_resolved_config_and_the_weights(suite_file,
     job, other_seed = make_jobs(load_suite(suite_file))[:2]
     assert other_seed.seed != job.seed
     assert job_fingerprint(other_seed) == job_fingerprint(job)
-    retuned = dataclasses.replace(job, overrides=job.overrides + ("steering.clip_x0=2.0",))
+    retuned = dataclasses.replace(job, overrides=job.overrides + ("steering.clip_x0=1.7",))
     assert job_fingerprint(retuned) != job_fingerprint(job)
     copy = tmp_path / "ckpt"
     shutil.copytree(job.policy, copy)
