@@ -33,7 +33,9 @@ from dataclasses import replace
 from vls.controller import ControllerConfig
 from vls.steering.config import SteeringConfig
 
-PLAIN_CLIP = 1.0  # the plain samplers' bound on x̂0 and on the output: the data range
+# the plain samplers' bounds on x̂0 and on the output: the data range, on every channel
+# (clip_gripper None: the gripper's follows the arm's)
+PLAIN_BOUNDS = dict(clip_x0=1.0, clip_output=1.0, clip_gripper=None)
 
 MethodFn = Callable[[SteeringConfig, ControllerConfig], tuple[SteeringConfig, ControllerConfig]]
 METHODS: dict[str, MethodFn] = {}
@@ -66,8 +68,7 @@ def resolve_method(
 @register_method("base")
 def _base(s, c):
     return (replace(s, batch_size=1, guidance=False, fk=False, rbf=False, mcmc_steps=1, eta=0.0,
-                    flow_noise=0.0, clip_x0=PLAIN_CLIP, clip_output=PLAIN_CLIP,
-                    clip_gripper=None),
+                    flow_noise=0.0, **PLAIN_BOUNDS),
             replace(c, max_vlm_queries=0))
 
 
@@ -114,8 +115,7 @@ def _no_hold(s, c):
 @register_method("best-of-n")
 def _best_of_n(s, c):
     return (replace(s, guidance=False, fk=False, rbf=False, mcmc_steps=1, select="best", eta=0.0,
-                    flow_noise=0.0, clip_x0=PLAIN_CLIP, clip_output=PLAIN_CLIP,
-                    clip_gripper=None), c)
+                    flow_noise=0.0, **PLAIN_BOUNDS), c)
 
 
 @register_method("itps")
