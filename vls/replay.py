@@ -118,6 +118,7 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
     perception_identical = _same_keypoints(kp, p0["keypoints"])
     annotated = annotate(p0["frames"][kp.camera]["rgb"], kp.pixels, masks=kp.masks)
     kp_t = torch.as_tensor(np.asarray(kp.xyz), dtype=torch.float32, device=cfg.device)
+    centres = dict(kp.centres)  # as the runner: each object's latest centre estimate
 
     # 2. reward programs, the VLM answering from the recording
     steer_cfg, ctrl_cfg = resolve_method(cfg.method, cfg.steering, cfg.controller)
@@ -160,7 +161,8 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
         if int(c["step"]) in later_perception:  # the run perceived again before this chunk
             kp_new, p_rec = _perceive(rec, cfg, later_perception[int(c["step"])])
             perception_identical &= _same_keypoints(kp_new, p_rec["keypoints"])
-            kp_t = followed_keypoints(kp, kp_new, cfg.device)
+            centres.update(kp_new.centres)
+            kp_t = followed_keypoints(kp, centres, cfg.device)
         stage = controller.stage if controller else 0
         lam = controller.lam if controller else 0.0
         score_stage = stage or (program.num_stages if steered else 0)

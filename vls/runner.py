@@ -95,8 +95,14 @@ class RunConfig:
     reperceive_on_retry: when the controller starts retrying a grasp (``StageController.reopen``
         turns on: a grasp closed on nothing, an object lost), run perception again on the
         current frame and move each object's first-frame keypoints by the shift of its
-        estimated centre (``perception.keypoints.follow_centres``); off = the first frame's
-        keypoints for the whole episode.
+        estimated centre since the first look (``perception.keypoints.follow_centres``). An
+        object the new look misses (the arm above it hides it) keeps the centre of the latest
+        look that saw it. Off = the first frame's keypoints for the whole episode.
+    open_on_retry: while the controller retries a grasp (``StageController.reopen``), execute
+        the chunk with the gripper commanded open (1), until the gripper is seen open. The
+        reopening reward alone (``vls.steering.grasp_hold``, goal "open") did not open it: a
+        frozen policy whose fingers have closed stays in its carrying mode. Off = the chunk's
+        own gripper commands.
     """
 
     task: str = "touch_cube"
@@ -114,13 +120,16 @@ class RunConfig:
     threads: int = 1
     record: bool = True
     max_joint_step: float = 0.1
-    reperceive_on_retry: bool = False
+    reperceive_on_retry: bool = True
+    open_on_retry: bool = True
     video: VideoConfig = field(default_factory=VideoConfig)
     steering: SteeringConfig = field(default_factory=SteeringConfig)
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     # a distractor can hide an object from the camera: the episode goes on (unsteered when the
-    # instruction's target is the hidden one) instead of crashing on ObjectNotFoundError
-    perception: PerceptionConfig = field(default_factory=lambda: PerceptionConfig(on_missing="warn"))
+    # instruction's target is the hidden one) instead of crashing on ObjectNotFoundError. The
+    # wrist camera sees what the arm hides from the front one when a retried grasp looks again.
+    perception: PerceptionConfig = field(
+        default_factory=lambda: PerceptionConfig(cameras=["front", "wrist"], on_missing="warn"))
     vlm: VLMConfig = field(default_factory=VLMConfig)
 
     def __post_init__(self) -> None:
@@ -305,6 +314,13 @@ def limit_joint_step(action: np.ndarray, previous: np.ndarray, max_step: float) 
     return out
 
 
+def commanded_open(action: np.ndarray) -> np.ndarray:
+    """``action (8,)`` with the gripper command (the last entry) set to 1, open."""
+    out = action.copy()
+    out[-1] = 1.0
+    return out
+
+
 def grasp_hold_for(steer_cfg: SteeringConfig, controller) -> tuple[float, GripperGoal]:
     """(weight, goal) of the grasp-hold reward for the next chunk: ``steering.grasp_hold`` with
     goal "closed" while the controller wants the gripper kept closed (``keep_closed``), "open"
@@ -336,13 +352,14 @@ def selected_trajectory(res, adapter) -> np.ndarray:
         return _np(adapter(res.chunk[None].float())[0])
 
 
-def followed_keypoints(kp, kp_new, device: str):
-    """(K, 3) tensor: the first look's keypoints ``kp`` moved with the centres of ``kp_new``."""
+def followed_keypoints(kp, centres: dict[str, list[float]], device: str):
+    """(K, 3) tensor: the first look's keypoints ``kp`` moved with the object ``centres`` of
+    later looks (each object's latest estimate; ``kp.centres`` where no later look saw it)."""
     import torch
 
     from perception.keypoints import follow_centres
 
-    xyz = follow_centres(kp.xyz, list(kp.labels), kp.centres, kp_new.centres)
+    xyz = follow_centres(kp.xyz, list(kp.labels), kp.centres, centres)
     return torch.as_tensor(xyz, dtype=torch.float32, device=device)
 
 
@@ -425,6 +442,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
     _record_perception(rec, 0, env, kp, frames, cfg.perception)
     annotated = annotate(frames[kp.camera]["rgb"], kp.pixels, masks=kp.masks)
     kp_t = torch.as_tensor(np.asarray(kp.xyz), dtype=torch.float32, device=device)
+    centres = dict(kp.centres)  # each object's latest centre estimate (reperceive_on_retry)
 
     # 2. reward programs
     program, stage_names = None, []
@@ -484,8 +502,11 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
             "reward": float(res.reward) if steered else None, "trace": {k: _np(v) for k, v in res.trace.items()},
             "warnings": list(res.warnings), "ms": chunk_ms[-1],
         })
+        open_gripper = cfg.open_on_retry and controller is not None and controller.reopen
         for a in chunk[:n_exec]:
             a = limit_joint_step(a, joints, cfg.max_joint_step)
+            if open_gripper:
+                a = commanded_open(a)
             if video is not None:
                 rgb = env.render(camera=vid.camera, width=vid.width, height=vid.height, modalities=("rgb",))["rgb"]
                 cam = env.camera(vid.camera, vid.width, vid.height)
@@ -507,7 +528,8 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
             if cfg.reperceive_on_retry and controller.reopen and not retrying:
                 kp_new, frames_new = perceive_env(env, cfg.perception)
                 _record_perception(rec, step, env, kp_new, frames_new, cfg.perception)
-                kp_t = followed_keypoints(kp, kp_new, device)
+                centres.update(kp_new.centres)
+                kp_t = followed_keypoints(kp, centres, device)
             if decision is not None:
                 event = {"chunk": chunk_i, "step": step, **controller.trace[-1]}
                 if len(stage_images) > n_img:

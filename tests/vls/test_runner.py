@@ -132,19 +132,23 @@ def test_steered_episode_replays_exactly_and_what_if_differs(tmp_path, tiny_chec
 
 
 def test_object_hidden_by_a_distractor_runs_unsteered_instead_of_crashing(tmp_path, tiny_checkpoint):
-    # distractor scene 1011: a distractor hides the green cube from every camera
+    # distractor scene 1011: a distractor hides the green cube from the front camera (the
+    # wrist camera of the default perception sees it)
     cfg = _tiny(tiny_checkpoint, "method=vls", "task=touch_cube", "perturbation=distractor", "seed=1011",
-                "instruction=touch the green cube", "video.enabled=false", "record=false")
+                "instruction=touch the green cube", "video.enabled=false", "record=false",
+                "perception.cameras=[front]")
     ep = run_episodes(cfg, tmp_path, progress=False)["episodes"][0]
     assert ep["error"] is None and not ep["steered"] and ep["steps"] > 0
     assert any("no keypoints for 'green cube'" in n for n in ep["notes"])
     assert any("ran unsteered" in n for n in ep["notes"])
 
 
-def test_a_retried_grasp_perceives_again_and_replays_exactly(tmp_path, tiny_checkpoint, monkeypatch):
-    """With ``reperceive_on_retry`` the runner looks again when a retry starts; the recording
-    keeps both looks and replay redoes them. The retry is forced from the third chunk on (a
-    real one needs a grasp that misses, which a tiny policy cannot be relied on for)."""
+def test_a_retried_grasp_perceives_again_opens_the_gripper_and_replays_exactly(
+        tmp_path, tiny_checkpoint, monkeypatch):
+    """While a grasp is retried the runner looks again when the retry starts and executes the
+    chunks with the gripper commanded open; the recording keeps both looks and replay redoes
+    them. The retry is forced from the third chunk on (a real one needs a grasp that misses,
+    which a tiny policy cannot be relied on for)."""
     import vls.video
     from vls.controller import StageController
     from vls.recording import read_recording
@@ -156,7 +160,8 @@ def test_a_retried_grasp_perceives_again_and_replays_exactly(tmp_path, tiny_chec
     draw = vls.video.draw_overlay
     monkeypatch.setattr(vls.video, "draw_overlay",
                         lambda *a, keypoints=None, **kw: drawn.append(keypoints) or draw(*a, keypoints=keypoints, **kw))
-    cfg = _tiny(tiny_checkpoint, "method=vls", "seed=3", "max_steps=32", "reperceive_on_retry=true")
+    cfg = _tiny(tiny_checkpoint, "method=vls", "seed=3", "max_steps=32")
+    assert cfg.reperceive_on_retry and cfg.open_on_retry  # the defaults
     summary = run_episodes(cfg, tmp_path, progress=False)
     assert summary["episodes"][0]["error"] is None
     folder = tmp_path / "episodes" / "0000"
@@ -165,15 +170,39 @@ def test_a_retried_grasp_perceives_again_and_replays_exactly(tmp_path, tiny_chec
     # the video draws the keypoints steering uses: the first look's, then the followed ones
     first, _ = _perceive(rec, _config(rec, []), 0)
     later, _ = _perceive(rec, _config(rec, []), 1)
-    followed = followed_keypoints(first, later, "cpu").numpy()
+    followed = followed_keypoints(first, {**first.centres, **later.centres}, "cpu").numpy()
     assert len(drawn) == 33 and not np.allclose(first.xyz, followed)
     assert all(np.allclose(k, first.xyz) for k in drawn[:16])
     assert all(np.allclose(k, followed) for k in drawn[16:])
     assert [c.get("grasp_goal") for c in rec.chunks] == ["closed", "closed", "open", "open"]
     assert [c["grasp_hold"] for c in rec.chunks] == [0.0, 0.0, 0.05, 0.05]
+    executed = np.asarray(rec["steps"]["action"])[:, -1]
+    planned = np.concatenate([np.asarray(c["chunk"])[:8, -1] for c in rec.chunks])
+    np.testing.assert_allclose(executed[:16], planned[:16])  # the policy's own commands
+    assert np.all(executed[16:] == 1.0) and not np.allclose(planned[16:], 1.0)  # open while retried
     exact = replay_episode(folder)
     assert exact["identical"] and exact["perception_identical"], {k: v for k, v in exact.items() if k != "per_chunk"}
-    once = run_episodes(_tiny(tiny_checkpoint, "method=vls", "seed=3", "max_steps=32",
-                              "video.enabled=false"), tmp_path / "once", progress=False)
-    assert once["episodes"][0]["error"] is None
-    assert len(read_recording(tmp_path / "once" / "episodes" / "0000").perception) == 1
+    off = run_episodes(_tiny(tiny_checkpoint, "method=vls", "seed=3", "max_steps=32", "video.enabled=false",
+                             "reperceive_on_retry=false", "open_on_retry=false"), tmp_path / "off", progress=False)
+    assert off["episodes"][0]["error"] is None
+    rec_off = read_recording(tmp_path / "off" / "episodes" / "0000")
+    assert len(rec_off.perception) == 1
+    planned_off = np.concatenate([np.asarray(c["chunk"])[:8, -1] for c in rec_off.chunks])
+    np.testing.assert_allclose(np.asarray(rec_off["steps"]["action"])[:, -1], planned_off)
+
+
+def test_followed_keypoints_keep_an_unseen_objects_latest_centre():
+    """A later look that misses an object (the arm hides it) leaves that object's keypoints at
+    its latest known centre; a seen object's keypoints move with its centre."""
+    from types import SimpleNamespace
+
+    from vls.runner import followed_keypoints
+
+    first = SimpleNamespace(xyz=np.array([[0.5, 0.0, 0.04], [0.3, 0.2, 0.01], [0.31, 0.21, 0.01]]),
+                            labels=["red cube", "green plate", "green plate"],
+                            centres={"red cube": [0.5, 0.0, 0.02], "green plate": [0.3, 0.2, 0.0]})
+    latest = {**first.centres, "red cube": [0.45, -0.1, 0.02]}  # the second look saw the cube moved
+    latest.update({"green plate": [0.3, 0.25, 0.0]})            # a third saw only the plate
+    xyz = followed_keypoints(first, latest, "cpu").numpy()
+    np.testing.assert_allclose(xyz[0], [0.45, -0.1, 0.04], atol=1e-6)
+    np.testing.assert_allclose(xyz[1:], first.xyz[1:] + [0.0, 0.05, 0.0], atol=1e-6)
