@@ -3,7 +3,7 @@
 # use it unless told otherwise (--set preset=calvin for the paper's Table 2 CALVIN column).
 # Tuned on touch_cube with the mock VLM (none / position, seeds 0-37; with the earlier, token-free
 # checkpoints, not re-tuned since) and measured on seeds 1000+
-# (README: touch_cube 90-100% vs base 18-34%, place_cube 76-100% vs base 2-24% with the current
+# (README: touch_cube 92-100% vs base 18-34%, place_cube 80-98% vs base 2-24% with the current
 # checkpoints). Why each value differs
 # from Table 2:
 # - Rewards here are negative squared distances in m^2 (about -0.1 .. -0.001) over FK positions
