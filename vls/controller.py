@@ -44,7 +44,7 @@ Decisions: *advance* moves to the next stage (past the last one the episode's st
 latch so λ is strong again; *maintain* keeps everything. ``guidance_on = False`` makes λ = 0.
 A *reinforce* on a gripper trigger (a grasp that closed on nothing, an object lost) also asks
 the next chunks to open the gripper (``reopen``) until it is seen open, so the grasp is retried
-(the runner commands the gripper open for those chunks, ``RunnerConfig.open_on_retry``).
+(the runner commands the gripper open for those chunks, ``RunConfig.open_on_retry``).
 """
 
 from __future__ import annotations
