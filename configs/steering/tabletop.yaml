@@ -34,6 +34,10 @@
 #   touch_cube the same successes, in 27 instead of 34 steps under position. With the flow
 #   policies (M = 1) it matters more: touch 100 / 100% against 86 / 74% (none / position),
 #   place 92 / 72% against 50 / 28%.
+# - flow_noise 1.0 (the dataclass default is 0.5): with the flow policies (M = 1), re-drawing all
+#   of the forward posterior's noise each step placed 46 / 46 / 42 / 48 of 50 (none / position /
+#   distractor / swap) against 47 / 41 / 38 / 46 at 0.5, and touched 199 against 200 of 200
+#   (flow_noise.yaml, README).
 # - grasp_hold 0.05 m^2 (not in Table 2; vls/steering/grasp_hold.py): while the fingers hold an
 #   object and the stage's normalized reward is below controller.release_progress (0.8), a chunk
 #   that opens the gripper fully costs as much as a 22 cm miss, so the steered place policy
@@ -52,6 +56,7 @@ steering:
   clip_output: 2.0        # bound on the returned chunk's arm joints, normalized units
   clip_gripper: 1.0       # both bounds on the gripper channel: its command range [0, 1]
   grasp_hold: 0.05        # keep a held object held until the stage's goal, m^2 (0 = off; see below)
+  flow_noise: 1.0         # flow policies: the DDPM-like stochastic sampler, as eta = 1 for diffusion
 controller:
   slope: 25.0             # sigmoid adaptive slope   (Eq. 8, see vls/controller.py; Table 2)
   offset: 0.9             # sigmoid adaptive offset  (Table 2: 0.8)

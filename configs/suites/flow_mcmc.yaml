@@ -12,4 +12,4 @@ methods: [vls]
 policies: [flow]
 episodes: 50
 seed: 1000
-overrides: ["preset=tabletop", "perception.cameras=[front]", "open_on_retry=false", "reperceive_on_retry=false"]
+overrides: ["preset=tabletop", "perception.cameras=[front]", "open_on_retry=false", "reperceive_on_retry=false", "steering.flow_noise=0.5"]

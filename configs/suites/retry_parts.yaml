@@ -11,4 +11,4 @@ methods: [vls]
 policies: [flow]
 episodes: 50
 seed: 1000
-overrides: ["preset=tabletop"]
+overrides: ["preset=tabletop", "steering.flow_noise=0.5"]

@@ -73,6 +73,7 @@ def test_presets_hold_table2():
 def test_tabletop_preset_is_loadable_and_baselines_keep_the_plain_clip():
     s, c = load_preset("tabletop")
     assert s.lambda_max > 100 and s.score_on == "x0_direct" and s.clip_x0 > 1.0
+    assert (s.eta, s.flow_noise) == (1.0, 1.0)  # DDPM-like steered samplers for both policy kinds
     assert c.r_low < c.r_high
     for name in ("base", "best-of-n"):  # the frozen policy's own sampler, whatever the preset
         b, _ = resolve_method(name, s, c)
