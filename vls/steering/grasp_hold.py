@@ -32,8 +32,9 @@ trigger was to retry (a grasp that closed on nothing, an object that slipped out
 until the gripper is seen open: a frozen policy whose fingers have closed is in its carrying
 mode and does not open them again by itself. This reward alone did not open them either: in a
 flow place episode replayed with weights 0.05, 0.5 and 2.0, the chosen chunks' commands over
-the executed steps averaged 0.02, 0.05 and 0.15 (1 = open). The runner therefore also commands the gripper open while the
-grasp is retried (``RunConfig.open_on_retry``); the reward still ranks the particles.
+the executed steps averaged 0.02, 0.05 and 0.15 (1 = open). The runner therefore also commands
+the gripper open while the grasp is retried (``RunConfig.open_on_retry``); the reward still
+ranks the particles.
 """
 
 from __future__ import annotations
