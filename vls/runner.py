@@ -2,7 +2,8 @@
 
 One episode::
 
-    scene (task, perturbation, seed) ──▶ perception: front-camera keypoints + annotated image
+    scene (task, perturbation, seed) ──▶ perception: keypoints of the front and wrist
+        cameras fused + the front image annotated
         ──▶ VLM: stage-wise reward programs, through the sandbox (repair loop; on failure the
             episode runs unsteered and says so)
         ──▶ per chunk c: observation ──▶ steered (or base) sampling with generator seed
