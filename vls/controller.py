@@ -40,8 +40,13 @@ one threshold: every crossing of ``single_threshold`` in either direction is a t
 
 Decisions: *advance* moves to the next stage (past the last one the episode's stages are done:
 ``stage = 0``, guidance off), re-baselines ``R_base`` on the next chunk and resets the latch;
-*reinforce* stays (or returns to the stage the decision names), re-baselines and resets the
-latch so λ is strong again; *maintain* keeps everything. ``guidance_on = False`` makes λ = 0.
+*reinforce* stays (or returns to the stage the decision names). On a reward drop within the
+same stage it keeps the stage's ``R_base``: ρ is already low, so λ is strong again, and
+progress still counts from the stage's start (re-baselined on a chunk already near the goal,
+ρ would be noise and hold a carried object's release back). Anywhere else (a grasp retried
+after a gripper event, a return to another stage) it re-baselines on the next chunk and
+resets the latch: the new attempt counts from where the arm is now. *maintain* keeps
+everything. ``guidance_on = False`` makes λ = 0.
 A *reinforce* on a gripper trigger (a grasp that closed on nothing, an object lost) also asks
 the next chunks to open the gripper (``reopen``) until it is seen open, so the grasp is retried
 (the runner commands the gripper open for those chunks, ``RunConfig.open_on_retry``).
@@ -314,7 +319,7 @@ class StageController:
         if triggers and not self.done:
             trigger, reason = triggers[0]  # a gripper event outranks a reward crossing
             decision, source = self._decide(trigger, reason, reward)
-            self._apply(decision)
+            self._apply(decision, trigger)
             if decision.action == "reinforce" and trigger in ("gripper", "object_lost"):
                 self._reopen = self.stage != 0
         self.trace.append({
@@ -378,7 +383,7 @@ class StageController:
                                  evidence=f"Eq. 9: {reason}")
         return StageDecision("maintain", guidance_on=self.guidance_on, evidence=f"Eq. 9: {reason}")
 
-    def _apply(self, d: StageDecision) -> None:
+    def _apply(self, d: StageDecision, trigger: str) -> None:
         if d.done:
             self._switch(0)
             return
@@ -386,9 +391,10 @@ class StageController:
             target = d.stage if d.stage is not None and d.stage != self.stage else self.stage + 1
             self._switch(0 if target > self.num_stages else target)
         elif d.action == "reinforce":
-            if d.stage is not None and 1 <= d.stage <= self.num_stages:
-                self.stage = d.stage
-            self._rebase()
+            stage = d.stage if d.stage is not None and 1 <= d.stage <= self.num_stages else self.stage
+            if trigger != "reward_low" or stage != self.stage:
+                self._rebase()  # a new attempt: progress counts from where the arm is now
+            self.stage = stage
         elif d.stage is not None and d.stage != self.stage and 1 <= d.stage <= self.num_stages:
             self._switch(d.stage)  # "maintain" naming another stage still moves there
         if self.stage != 0:

@@ -187,6 +187,21 @@ def test_reinforce_rebases_and_restores_strong_guidance():
         adaptive_lambda(0.0, 10.0, 25.0, 0.8))
 
 
+def test_reinforce_after_a_reward_drop_keeps_the_stage_baseline():
+    """A drop answered *reinforce* on the same stage measures progress against the stage's start
+    as before; re-baselining on a chunk already near the goal would make ρ noise."""
+    answers = {"reward_high": {"action": "maintain", "guidance_on": False},
+               "reward_low": {"action": "reinforce", "guidance_on": True}}
+    ctrl = StageController(ControllerConfig(), num_stages=1, lambda_max=10.0,
+                           stage_query=Recorder(lambda q: answers[q.trigger]))
+    for rho in (0.0, 0.97, 0.0):  # near the goal (guidance off), then the drop
+        ctrl.observe(reward_at(rho))
+    assert ctrl.guidance_on and ctrl.lam == pytest.approx(adaptive_lambda(0.0, 10.0, 25.0, 0.8))
+    ctrl.observe(reward_at(0.7))  # steered back: 70% of the way from the stage's start
+    assert ctrl.progress == pytest.approx(0.7)
+    assert [t["decision"]["action"] for t in ctrl.trace if t["decision"]] == ["maintain", "reinforce"]
+
+
 def test_budget_spent_or_failing_vlm_falls_back_to_eq9():
     def broken(query):
         raise TimeoutError("VLM did not answer")
