@@ -1,5 +1,9 @@
-"""The task world: a Panda-like arm, a table and objects in MuJoCo; tasks, perturbations,
-cameras and rendering. ``make_env("touch_cube", perturbation="none", seed=0)`` is the entry."""
+"""Worlds behind one seam (``sim.world``): the project's tabletop (a Panda-like arm, a table and
+objects in MuJoCo; tasks, perturbations, cameras, rendering) and benchmark adapters.
+
+``make_world("touch_cube", perturbation="none", seed=0, instruction="touch the red cube")`` is
+the entry the runner uses; ``make_env`` builds the tabletop directly.
+"""
 
 import os
 
@@ -8,11 +12,16 @@ if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
     os.environ["MUJOCO_GL"] = "egl"
 
 from sim.camera import CameraParams  # noqa: E402
-from sim.env import MAX_OBJECTS, EnvConfig, TabletopEnv, load_env_config, make_env  # noqa: E402
+from sim.env import MAX_OBJECTS, EnvConfig, TabletopEnv, make_env, make_tabletop_world  # noqa: E402
 from sim.perturbations import PERTURBATIONS, register_perturbation  # noqa: E402
 from sim.tasks import TASKS, Task, register_task  # noqa: E402
+from sim.world import WORLDS, ActionSpace, World, make_world, register_world, world_for  # noqa: E402
+
+register_world("tabletop", make_tabletop_world, tasks=lambda: sorted(TASKS),
+               perturbations=lambda: sorted(PERTURBATIONS))
 
 __all__ = [
-    "CameraParams", "EnvConfig", "MAX_OBJECTS", "PERTURBATIONS", "TASKS", "Task", "TabletopEnv",
-    "load_env_config", "make_env", "register_perturbation", "register_task",
+    "ActionSpace", "CameraParams", "EnvConfig", "MAX_OBJECTS", "PERTURBATIONS", "TASKS", "Task",
+    "TabletopEnv", "WORLDS", "World", "make_env", "make_world", "register_perturbation",
+    "register_task", "register_world", "world_for",
 ]

@@ -29,7 +29,7 @@ import logging
 import os
 import time
 from collections.abc import Iterator
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import h5py
@@ -232,8 +232,6 @@ def summarize(demos: list[Demo], cfg: DemoConfig, elapsed_s: float | None = None
         row["n"] += 1
         row["success"] += int(d.success)
     steps = [d.steps for d in demos if d.success]
-    from vls.config import to_dict
-
     return {
         "success_rate": sum(d.success for d in demos) / n if n else 0.0,
         "n_demos": n,
@@ -243,7 +241,7 @@ def summarize(demos: list[Demo], cfg: DemoConfig, elapsed_s: float | None = None
         "steps_mean": float(np.mean(steps)) if steps else 0.0,
         "steps_max": int(max(steps)) if steps else 0,
         "elapsed_s": elapsed_s,
-        "config": to_dict(cfg),
+        "config": asdict(cfg),
         "demos": [d.summary() for d in demos],
     }
 

@@ -19,6 +19,7 @@ renderers persist across resets of an in-distribution env.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 from dataclasses import dataclass, field
 
@@ -40,6 +41,7 @@ from sim.scene import (
     sample_layout,
 )
 from sim.tasks import TASKS, Task, get_task
+from sim.world import ActionSpace
 
 logger = logging.getLogger(__name__)
 
@@ -80,8 +82,16 @@ class EnvConfig:
             raise ValueError(f"unknown render_backend {self.render_backend!r}; choose from auto, gl, raycast")
 
 
+ACTION_SPACE = ActionSpace("joint_targets", dim=8, gripper_index=7, gripper_open=1.0, gripper_closed=0.0,
+                           num_joints=7, urdf_path=robot.URDF_PATH, ee_link=robot.EE_LINK)
+
+
 class TabletopEnv:
-    """See the module docstring. Build with :func:`make_env`."""
+    """See the module docstring. Build with :func:`make_env` (or ``sim.make_world``); it is the
+    tabletop implementation of ``sim.world.World``."""
+
+    action_space = ACTION_SPACE
+    cameras = CAMERAS
 
     def __init__(self, config: EnvConfig | None = None, targets: dict[str, str] | str | None = None):
         self.config = config or EnvConfig()
@@ -311,6 +321,27 @@ class TabletopEnv:
     def outcome(self) -> dict:
         return self.task_def.outcome(self)
 
+    def decided(self) -> bool:
+        """The outcome is final: success, or a complete behavior on some object (a cube was
+        touched; a grasped cube was released on a plate)."""
+        return self.success() or self.task_def.behavior_complete(self.outcome())
+
+    @staticmethod
+    def gripper_opening(obs: dict[str, np.ndarray]) -> float:
+        """The observed gripper opening, 0 closed .. 1 open."""
+        return float(obs["gripper"][0])
+
+    def last_sent(self) -> np.ndarray:
+        """The arm joint targets ``(7,)`` of the last step as sent (clipped to the joint limits);
+        before the first step, the observed joint angles (float32, as the policy sees them)."""
+        if self.steps:
+            return self.last_action[:7]
+        return self.observation()["qpos"].astype(np.float64)
+
+    def physics_state(self) -> dict[str, np.ndarray]:
+        """What a recording stores per step: ``qpos``, ``qvel``, ``ctrl`` (copies)."""
+        return {"qpos": self.data.qpos.copy(), "qvel": self.data.qvel.copy(), "ctrl": self.data.ctrl.copy()}
+
     def ee_position(self) -> np.ndarray:
         """TCP (site "ee") in the world frame (3,) [m]."""
         return self.data.site_xpos[self._ee_site].copy()
@@ -444,20 +475,6 @@ def _subtree(model: mujoco.MjModel, root: int) -> set[int]:
     return out
 
 
-def load_env_config(task: str = "touch_cube", file: str | None = None,
-                    overrides: list[str] | None = None) -> EnvConfig:
-    """EnvConfig from the bundled preset ``configs/tasks/<task>.yaml`` (or ``file``) with
-    ``a.b=value`` overrides applied."""
-    from vls.config import build_config
-    from vls.resources import config_path
-
-    if file is None:
-        if task not in TASKS:
-            raise ValueError(f"unknown task {task!r}; choose from {sorted(TASKS)}")
-        file = config_path(f"tasks/{task}.yaml")
-    return build_config(EnvConfig, file, overrides)
-
-
 def make_env(task: str | None = None, perturbation: str | None = None, seed: int | None = None, *,
              targets: dict[str, str] | str | None = None, config: EnvConfig | None = None,
              **overrides) -> TabletopEnv:
@@ -466,11 +483,16 @@ def make_env(task: str | None = None, perturbation: str | None = None, seed: int
     task / perturbation / seed default to ``config``'s (or EnvConfig's) values; unknown names
     raise ValueError listing the valid ones. ``overrides`` set other EnvConfig fields.
     """
-    from vls.config import from_dict, to_dict
-
-    data = to_dict(config if config is not None else EnvConfig())
-    data.update(overrides)
     for key, value in (("task", task), ("perturbation", perturbation), ("seed", seed)):
         if value is not None:
-            data[key] = value
-    return TabletopEnv(from_dict(EnvConfig, data), targets=targets)
+            overrides[key] = value
+    return TabletopEnv(dataclasses.replace(config or EnvConfig(), **overrides), targets=targets)
+
+
+def make_tabletop_world(task: str, perturbation: str, seed: int, *, instruction: str = "",
+                        targets: dict[str, str] | None = None, config: EnvConfig | None = None) -> TabletopEnv:
+    """The ``sim.world`` factory of the tabletop: explicit ``targets`` win, else the ones the
+    task reads from ``instruction`` (``TaskDef.targets_from_instruction``), else its defaults."""
+    if not targets and instruction:
+        targets = get_task(task).targets_from_instruction(instruction)
+    return make_env(task, perturbation, seed, targets=targets or None, config=config)

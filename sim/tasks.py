@@ -10,12 +10,20 @@ at random. Success and outcome are judged from simulator state by the env's cont
 - ``place_cube``: success when the target cube rests on the target plate, released (no gripper
   contact) and nearly still; outcome ``{"grasped": first cube lifted in the gripper or None,
   "placed_on": plate the grasped cube now rests on, released, or None}``.
+
+The task also says what an instruction asks for (``targets_from_instruction``: "press the
+crimson block" -> ``{"cube": "red cube"}``, from the world's own vocabulary of colours and
+shapes) and when an episode is decided: success, or a complete behavior on some object
+(``behavior_complete``: a cube touched; a grasped cube released on a plate), which is what play
+data teaches whatever the instruction.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
+
+import re
 
 import numpy as np
 
@@ -65,6 +73,31 @@ class Task:
         return tuple(self.targets.values())
 
 
+# the world's words for its colours and shapes (an instruction may use any of them)
+COLOR_WORDS = {"red": "red", "crimson": "red", "scarlet": "red", "ruby": "red", "cherry": "red",
+               "green": "green", "emerald": "green", "lime": "green", "olive": "green",
+               "blue": "blue", "navy": "blue", "azure": "blue", "cobalt": "blue", "sapphire": "blue"}
+SHAPE_WORDS = {"cube": "cube", "cubes": "cube", "block": "cube", "blocks": "cube", "box": "cube",
+               "brick": "cube", "cuboid": "cube", "plate": "plate", "plates": "plate",
+               "dish": "plate", "saucer": "plate", "platter": "plate"}
+COLOR_REACH = 3  # a colour word names the shape at most this many words after it
+
+
+def mentioned_objects(instruction: str) -> list[str]:
+    """Object names ("red cube") an instruction mentions, in order: each shape word with the
+    colour word shortly before it ("put the crimson block on the blue dish" -> ["red cube",
+    "blue plate"]). A shape without a colour is left out."""
+    words = re.findall(r"[a-z]+", instruction.lower())
+    found, color, color_at = [], None, -COLOR_REACH - 1
+    for i, w in enumerate(words):
+        if w in COLOR_WORDS:
+            color, color_at = COLOR_WORDS[w], i
+        elif w in SHAPE_WORDS and color is not None and i - color_at <= COLOR_REACH:
+            found.append(f"{color} {SHAPE_WORDS[w]}")
+            color = None
+    return found
+
+
 class TaskDef:
     """Base class of a registered task. Subclasses set ROLES, DEFAULT_TARGETS, TEMPLATE."""
 
@@ -101,6 +134,29 @@ class TaskDef:
             out[role] = name
         return out
 
+    def targets_from_instruction(self, instruction: str) -> dict[str, str]:
+        """Roles -> objects an instruction names: each role takes the first mentioned object it
+        can hold (``mentioned_objects``); roles it does not name take the defaults. Raises
+        ValueError when it names no object this task can target."""
+        out: dict[str, str] = {}
+        for name in mentioned_objects(instruction):
+            role = next((r for r, names in self.ROLES.items() if name in names and r not in out), None)
+            if role is not None:
+                out[role] = name
+        if not out:
+            raise ValueError(
+                f"instruction {instruction!r} names no object task {self.name!r} can target; "
+                f"candidates: {dict(self.ROLES)} (or set them, e.g. --set targets.cube='red cube')")
+        return self.resolve_targets(out)
+
+    def behavior_complete(self, outcome: dict) -> bool:
+        """Whether ``outcome`` shows a complete behavior on some object (whichever)."""
+        raise NotImplementedError
+
+    def chosen_target(self, outcome: dict) -> str | None:
+        """Which object(s) the behavior went for ("red cube", "red cube -> green plate")."""
+        raise NotImplementedError
+
     def make_task(self, targets: dict[str, str]) -> Task:
         return Task(self.name, self.TEMPLATE.format(**targets), dict(targets), self.HORIZON)
 
@@ -130,6 +186,12 @@ class TouchCube(TaskDef):
 
     def outcome(self, env: TabletopEnv) -> dict:
         return {"touched": env.first_touched}
+
+    def behavior_complete(self, outcome: dict) -> bool:
+        return outcome.get("touched") is not None
+
+    def chosen_target(self, outcome: dict) -> str | None:
+        return outcome.get("touched")
 
 
 @register_task("place_cube")
@@ -165,3 +227,10 @@ class PlaceCube(TaskDef):
         grasped = env.first_grasped
         return {"grasped": grasped,
                 "placed_on": self.resting_on(env, grasped) if grasped else None}
+
+    def behavior_complete(self, outcome: dict) -> bool:
+        return outcome.get("grasped") is not None and outcome.get("placed_on") is not None
+
+    def chosen_target(self, outcome: dict) -> str | None:
+        g, p = outcome.get("grasped"), outcome.get("placed_on")
+        return f"{g} -> {p}" if g and p else (f"{g} -> (none)" if g else None)

@@ -155,18 +155,3 @@ def test_state_round_trip(perturbation):
     other.set_state(state)
     for k, v in other.observation().items():
         np.testing.assert_allclose(v, obs[k], atol=1e-12)
-
-
-@pytest.mark.parametrize("task", sorted(TASKS))
-def test_task_presets_load_and_round_trip(task):
-    from sim.env import EnvConfig, load_env_config
-    from vls.config import from_dict, to_dict
-
-    cfg = load_env_config(task, overrides=["layout.min_gap=0.04", "perturbation=swap"])
-    assert cfg.task == task and cfg.layout.min_gap == 0.04 and cfg.perturbation == "swap"
-    assert from_dict(EnvConfig, to_dict(cfg)) == cfg
-    assert load_env_config(task) == EnvConfig(task=task)   # presets spell out the defaults
-    env = make_env(config=cfg)
-    assert env.config.perturbation == "swap" and env.task.name == task
-    with pytest.raises(ValueError, match="unknown option"):
-        load_env_config(task, overrides=["layout.gap=1"])
