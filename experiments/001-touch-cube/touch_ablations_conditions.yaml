@@ -2,7 +2,7 @@
 # joint-speed limit) in the other three conditions; `position` is in
 # touch_ablations_gripper_bound.yaml and touch_ablations_task_space.yaml (base), the `vls` rows
 # in gripper_bound.yaml.
-#   vls eval --suite configs/suites/touch_ablations_conditions.yaml --workers 2 --out outputs/steering_eval/touch_ablations_conditions
+#   vls eval --suite experiments/001-touch-cube/touch_ablations_conditions.yaml --workers 2 --out outputs/steering_eval/touch_ablations_conditions
 name: touch_ablations_conditions
 tasks:
   - {task: touch_cube, instructions: ["touch the red cube"]}

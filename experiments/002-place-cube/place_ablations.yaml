@@ -3,7 +3,7 @@
 # paper's method, which leaves the gripper to the frozen policy); the others are the switches of
 # vls/steering/methods.py. Cells run in the order listed, so a sweep cut short has the
 # gradient, FK and RBF ablations first.
-#   vls eval --suite configs/suites/place_ablations.yaml --workers 2 --out outputs/steering_eval/place_ablations
+#   vls eval --suite experiments/002-place-cube/place_ablations.yaml --workers 2 --out outputs/steering_eval/place_ablations
 name: place_ablations
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

@@ -1,7 +1,7 @@
 # issue 6: the place_cube sampler ablations in distribution and under `distractor` and `swap`
 # with the retry defaults (retry.yaml), diffusion policy, paired by seed with its `vls` rows;
 # `position` is place_ablations_retry.yaml.
-#   vls eval --suite configs/suites/place_ablations_conditions_retry.yaml --workers 2 --out outputs/steering_eval/place_ablations_conditions_retry
+#   vls eval --suite experiments/002-place-cube/place_ablations_conditions_retry.yaml --workers 2 --out outputs/steering_eval/place_ablations_conditions_retry
 name: place_ablations_conditions_retry
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

@@ -2,7 +2,7 @@
 # retried grasp opens the gripper by command and looks again, front and wrist cameras), paired
 # by seed with its `vls` row; diffusion policy. `base` is unsteered (no controller, no retry)
 # and is not rerun.
-#   vls eval --suite configs/suites/place_ablations_retry.yaml --workers 2 --out outputs/steering_eval/place_ablations_retry
+#   vls eval --suite experiments/002-place-cube/place_ablations_retry.yaml --workers 2 --out outputs/steering_eval/place_ablations_retry
 name: place_ablations_retry
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

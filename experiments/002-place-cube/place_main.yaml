@@ -5,7 +5,7 @@
 # (6000 steps, SiLU, trained on one-wrist-mode DART data; provenance.json has its data hash).
 # Episodes run up to 200 control steps. Cells run in the order listed (perturbations, then
 # methods), so a sweep cut short has the in-distribution and swap cells first.
-#   vls eval --suite configs/suites/place_main.yaml --workers 2 --out outputs/steering_eval/place_main
+#   vls eval --suite experiments/002-place-cube/place_main.yaml --workers 2 --out outputs/steering_eval/place_main
 name: place_main
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

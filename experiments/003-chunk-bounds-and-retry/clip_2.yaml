@@ -2,7 +2,7 @@
 # units). The scripted expert's own joint targets reach 1.7-1.9 for cubes beside the robot
 # (touch_cube, `position`, seeds 1007, 1025, 1028), which a bound of 1.5 rules out. Measured:
 # touch 48/50 (default 43/50), place 40/50 (default 46/50); the preset keeps 1.5 (README).
-#   vls eval --suite configs/suites/clip_2.yaml --workers 2 --out outputs/steering_eval/clip_2
+#   vls eval --suite experiments/003-chunk-bounds-and-retry/clip_2.yaml --workers 2 --out outputs/steering_eval/clip_2
 name: clip_2
 tasks:
   - {task: touch_cube, instructions: ["touch the red cube"]}

@@ -2,7 +2,7 @@
 # 2.0 on the arm joints, clip_gripper 1.0 on the gripper command), diffusion and flow policies,
 # both tasks, all four conditions, on the seeds of the other tables (1000+), mock VLM. Base and
 # best-of-n keep the plain clip (1.0) and are not rerun. The README's vls rows.
-#   vls eval --suite configs/suites/gripper_bound.yaml --workers 2 --out outputs/steering_eval/gripper_bound
+#   vls eval --suite experiments/003-chunk-bounds-and-retry/gripper_bound.yaml --workers 2 --out outputs/steering_eval/gripper_bound
 name: gripper_bound
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

@@ -2,7 +2,7 @@
 # (task-space guidance, joint-speed limit, the release gate), under `position` first, then in
 # distribution; same scenes (seeds 1000+), preset, VLM and policy. The README's place ablation
 # rows. Cells run in the order listed, so a sweep cut short has `position` complete first.
-#   vls eval --suite configs/suites/place_ablations_release_gate.yaml --workers 2 --out outputs/steering_eval/place_ablations_release_gate
+#   vls eval --suite experiments/003-chunk-bounds-and-retry/place_ablations_release_gate.yaml --workers 2 --out outputs/steering_eval/place_ablations_release_gate
 name: place_ablations_release_gate
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

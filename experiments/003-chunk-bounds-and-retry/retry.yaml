@@ -4,7 +4,7 @@
 # both policy kinds, all four conditions, seeds 1000+, mock VLM; base and the ablations are not
 # rerun. The README's vls rows (flow: `vls`, flow_noise 0.5; the flow sampler's noise is pinned
 # to its value of then, the tabletop preset has 1.0 since, flow_noise.yaml).
-#   vls eval --suite configs/suites/retry.yaml --workers 2 --out outputs/steering_eval/retry
+#   vls eval --suite experiments/003-chunk-bounds-and-retry/retry.yaml --workers 2 --out outputs/steering_eval/retry
 name: retry
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

@@ -1,7 +1,7 @@
 # issue 6: full VLS on place_cube after the grasp program's horizontal weighting
 # (rewards/vlm/mock.py, funnel_xy_weight), on the seeds of place_main (1000+), tabletop preset,
 # mock VLM. Compare with the vls row of place_main (outputs/steering_eval/place_reopen).
-#   vls eval --suite configs/suites/place_xy_weight.yaml --workers 2 --out outputs/steering_eval/place_xy_weight
+#   vls eval --suite experiments/004-grasp-funnel/place_xy_weight.yaml --workers 2 --out outputs/steering_eval/place_xy_weight
 name: place_xy_weight
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

@@ -2,7 +2,7 @@
 # control step (max_joint_step, vls/runner.py) in the four conditions, on the seeds of
 # place_xy_weight (1000+), tabletop preset, mock VLM. Compare with its vls rows (measured without
 # the limit). Touch: touch_joint_step.yaml.
-#   vls eval --suite configs/suites/joint_step.yaml --workers 2 --out outputs/steering_eval/joint_step
+#   vls eval --suite experiments/005-joint-speed-limit/joint_step.yaml --workers 2 --out outputs/steering_eval/joint_step
 name: joint_step
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

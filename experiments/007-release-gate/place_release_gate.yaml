@@ -3,7 +3,7 @@
 # the grasp-hold term (SteeringResult.reward): task-space guidance, joint-speed limit, four
 # conditions, on the seeds of joint_step (1000+), tabletop preset, mock VLM. The README's vls
 # place row.
-#   vls eval --suite configs/suites/place_release_gate.yaml --workers 2 --out outputs/steering_eval/place_release_gate
+#   vls eval --suite experiments/007-release-gate/place_release_gate.yaml --workers 2 --out outputs/steering_eval/place_release_gate
 name: place_release_gate
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

@@ -2,7 +2,7 @@
 # re-baselining the stage's progress (vls/controller.py). Both tasks, both policy kinds, all
 # four conditions, seeds 1000+, mock VLM, the tabletop preset as it is (flow_noise 1.0). Pairs
 # by seed with retry.yaml (diffusion) and flow_noise.yaml (flow).
-#   vls eval --suite configs/suites/defaults.yaml --workers 2 --out outputs/steering_eval/defaults
+#   vls eval --suite experiments/008-reinforce-and-distractor/defaults.yaml --workers 2 --out outputs/steering_eval/defaults
 name: defaults
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

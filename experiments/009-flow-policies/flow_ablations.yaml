@@ -1,7 +1,7 @@
 # issue 6: the ablations with the bundled flow-matching policies under `position`, place_cube
 # first; same seeds (1000+), preset and limit as flow_main.yaml. `vls-no-mcmc` is left out: flow
 # policies take M = 1 update per step already, so it is full VLS.
-#   vls eval --suite configs/suites/flow_ablations.yaml --workers 2 --out outputs/steering_eval/flow_ablations
+#   vls eval --suite experiments/009-flow-policies/flow_ablations.yaml --workers 2 --out outputs/steering_eval/flow_ablations
 name: flow_ablations
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}

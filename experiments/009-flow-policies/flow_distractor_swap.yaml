@@ -1,7 +1,7 @@
 # issue 6: flow_main.yaml under the two other perturbations: base vs full VLS with the bundled
 # flow-matching policies on both tasks, under `distractor` and `swap`, same seeds (1000+),
 # tabletop preset (task space, M = 1), joint-speed limit, release gate, mock VLM.
-#   vls eval --suite configs/suites/flow_distractor_swap.yaml --workers 2 --out outputs/steering_eval/flow_distractor_swap
+#   vls eval --suite experiments/009-flow-policies/flow_distractor_swap.yaml --workers 2 --out outputs/steering_eval/flow_distractor_swap
 name: flow_distractor_swap
 tasks:
   - {task: touch_cube, instructions: ["touch the red cube"]}

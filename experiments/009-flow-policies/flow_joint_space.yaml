@@ -1,7 +1,7 @@
 # issue 6: full VLS with the bundled flow-matching policies guided by the plain gradient
 # (steering.precondition=none) on the cells of flow_main, to compare with its vls rows (the
 # tabletop default, task-space guidance). Seeds 1000+, joint-speed limit on, mock VLM.
-#   vls eval --suite configs/suites/flow_joint_space.yaml --workers 2 --out outputs/steering_eval/flow_joint_space
+#   vls eval --suite experiments/009-flow-policies/flow_joint_space.yaml --workers 2 --out outputs/steering_eval/flow_joint_space
 name: flow_joint_space
 tasks:
   - {task: touch_cube, instructions: ["touch the red cube"]}

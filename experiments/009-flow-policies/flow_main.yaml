@@ -2,7 +2,7 @@
 # flow_place_cube) on both tasks, in distribution and under `position`, on the seeds of the
 # diffusion tables (1000+), tabletop preset (task-space guidance; M = 1 MCMC update for flow),
 # joint-speed limit on, mock VLM.
-#   vls eval --suite configs/suites/flow_main.yaml --workers 2 --out outputs/steering_eval/flow_main
+#   vls eval --suite experiments/009-flow-policies/flow_main.yaml --workers 2 --out outputs/steering_eval/flow_main
 name: flow_main
 tasks:
   - {task: touch_cube, instructions: ["touch the red cube"]}

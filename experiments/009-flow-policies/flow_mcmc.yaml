@@ -1,7 +1,7 @@
 # issue 6: MCMC updates per denoising step for the flow place policy (the paper: M = 1 for flow),
 # with the defaults of gripper_bound.yaml otherwise (before the retry defaults of retry.yaml);
 # run once per M, each into its own folder:
-#   vls eval --suite configs/suites/flow_mcmc.yaml --workers 2 --set steering.mcmc_steps=4 --out outputs/steering_eval/flow_mcmc_4
+#   vls eval --suite experiments/009-flow-policies/flow_mcmc.yaml --workers 2 --set steering.mcmc_steps=4 --out outputs/steering_eval/flow_mcmc_4
 # Measured with M = 4 (stopped after two cells): position 34/50 (68%, against 37/50 with M = 1),
 # distractor 19 of the first 29. Pinned to the perception and retry of that time.
 name: flow_mcmc

@@ -1,7 +1,7 @@
 # issue 6: the flow sampler's stochasticity (steering.flow_noise, the share of the forward
 # posterior's noise re-drawn per step; 1 = the DDPM-like sampler, as eta = 1 for diffusion),
 # flow policies, both tasks, all four conditions, with the retry defaults; run once per value:
-#   vls eval --suite configs/suites/flow_noise.yaml --workers 2 --set steering.flow_noise=1.0 --out outputs/steering_eval/flow_noise_1
+#   vls eval --suite experiments/009-flow-policies/flow_noise.yaml --workers 2 --set steering.flow_noise=1.0 --out outputs/steering_eval/flow_noise_1
 name: flow_noise
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}
