@@ -4,6 +4,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+ANSWERS = ("code", "spec")
+RESPONSE_FORMATS = ("json_schema", "json_object", "none")
+
 
 @dataclass
 class VLMConfig:
@@ -30,6 +33,19 @@ class VLMConfig:
     record_to: ``.jsonl`` file every exchange is appended to as it happens (any backend).
     patterns: task-pattern snippets added to the reward prompt
         (``prompts/task_patterns_<name>.txt``).
+    answer: what the model is asked to write: ``code`` (a program, the paper's format) or
+        ``spec`` (a typed reward spec, JSON following ``rewards/vlm/reward_spec.schema.json``,
+        compiled by trusted code into a program; both go through the same sandbox).
+    response_format: how a spec (and, in spec mode, a stage decision) is constrained on the
+        server (``openai``): ``json_schema`` (OpenAI structured outputs, vLLM, recent
+        llama.cpp), ``json_object`` (a JSON object with the schema attached: llama-cpp-python's
+        server, Ollama) or ``none`` (prompt only).
+    time_budget_s: most seconds one episode may wait for the VLM, all its requests together
+        (reward generation with repairs, stage queries); when spent, the next request fails at
+        once (reward generation: the episode runs unsteered; a stage query: the stage is kept).
+        ``None``: no budget.
+    wait_notice_s: while a request runs longer than this, a "waiting for the VLM (N s)..."
+        line is logged every ``wait_notice_s`` seconds.
     """
 
     backend: str = "mock"
@@ -47,6 +63,10 @@ class VLMConfig:
     replay_from: str | None = None
     record_to: str | None = None
     patterns: list[str] = field(default_factory=lambda: ["tabletop"])
+    answer: str = "code"
+    response_format: str = "json_schema"
+    time_budget_s: float | None = 600.0
+    wait_notice_s: float = 30.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.backend, str) or not self.backend:
@@ -65,6 +85,15 @@ class VLMConfig:
             raise ValueError(f"vlm.max_tokens must be >= 64 (a reward program needs room), got {self.max_tokens}")
         if self.record_to is not None and not str(self.record_to).endswith(".jsonl"):
             raise ValueError(f"vlm.record_to must name a .jsonl file, got {self.record_to!r}")
+        if self.answer not in ANSWERS:
+            raise ValueError(f"vlm.answer must be one of {list(ANSWERS)}, got {self.answer!r}")
+        if self.response_format not in RESPONSE_FORMATS:
+            raise ValueError(f"vlm.response_format must be one of {list(RESPONSE_FORMATS)}, "
+                             f"got {self.response_format!r}")
+        if self.time_budget_s is not None and not self.time_budget_s > 0:
+            raise ValueError(f"vlm.time_budget_s must be > 0 seconds or null, got {self.time_budget_s}")
+        if not self.wait_notice_s > 0:
+            raise ValueError(f"vlm.wait_notice_s must be > 0 seconds, got {self.wait_notice_s}")
         for name in self.patterns:
             if not name or not all(c.isalnum() or c == "_" for c in name):
                 raise ValueError(f"vlm.patterns entries are snippet names like 'tabletop', got {name!r}")

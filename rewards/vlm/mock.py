@@ -1,9 +1,19 @@
-"""``mock``: a deterministic, offline stand-in for a VLM that writes real reward programs.
+"""``mock``: a deterministic, offline stand-in for a VLM that plans reward specs.
 
-It reads the instruction (touch or pick-and-place, see ``instructions.py``), finds the named
-objects among the request's keypoint labels, and answers with program *source* in the paper's
-format (``num_stages``, ``stageN_guidance(keypoints, action_sequence)`` returning
-``reward.mean()``). The reply goes through the same code extraction and sandbox as any model's.
+It plans the instruction against the request's keypoint labels, keypoints and centre estimates
+(``planner.plan``: touch, pick and place, pick, open / close, turn on / off, push, and two of
+them joined; objects named by words and relations) into a typed reward spec
+(``rewards.vlm.spec``), and answers as the configuration asks (``vlm.answer``):
+
+- ``code``: the spec compiled into program source (``spec.compile_spec``) in a ```python block,
+  the paper's format; for today's two tabletop families the source is the text the mock's
+  templates wrote before specs, character for character;
+- ``spec``: the spec itself in a ```json block, which the client validates and compiles.
+
+Either way the reply goes through the same extraction and sandbox as any model's. An
+instruction it cannot plan raises ``VLMCannotAnswer`` listing what it understands.
+
+The two tabletop programs, as compiled from their specs:
 
 - touch X: 1 stage; minus the time-weighted squared distance of the trajectory to the centre of
   X's keypoints (a point on its seen surface, where a touch lands), the last 30% of the points
@@ -41,143 +51,25 @@ first position after a release on the plate would sweep it off again.
 
 from __future__ import annotations
 
+import json
 import re
 
-import numpy as np
-
 from rewards.vlm.client import Query, VLMClient
-from rewards.vlm.instructions import ParsedInstruction, parse_instruction
+from rewards.vlm.planner import plan
 from rewards.vlm.registry import register_backend
-from rewards.vlm.schema import RewardRequest, StageRequest
+from rewards.vlm.schema import StageRequest
+from rewards.vlm.spec import (  # noqa: F401  (re-exported: the mock's constants live with the compiler)
+    APPROACH_M,
+    CLEARANCE_M,
+    FUNNEL_M,
+    HOVER_M,
+    PLACE_FUNNEL_M,
+    compile_spec,
+    funnel_xy_weight,
+)
 
-HOVER_M = 0.10  # hover height above the release point during transport, metres
-PLACE_FUNNEL_M = 0.03  # horizontal distance to the destination's centre inside which the descent starts
-APPROACH_M = 0.03  # fingertips above the object's top while not yet over it, metres
-FUNNEL_M = 0.02  # horizontal distance to the grasp point inside which the descent starts, metres
-CLEARANCE_M = 0.01  # released object's bottom above the destination's top, metres
 # Closed fingers read ~0.48 around a 4 cm cube and ~0 around nothing (sim.robot.gripper_opening).
 EMPTY_GRIP_OPENING = 0.25
-
-_WEIGHTS = """\
-    T = action_sequence.shape[1]
-    timesteps = torch.arange(T, device=action_sequence.device)
-    final_start = int({late} * T)
-    weights = torch.where(timesteps >= final_start,
-                          torch.tensor(3.0, device=action_sequence.device),
-                          torch.tensor(1.0, device=action_sequence.device))
-    weights = weights / weights.sum()
-"""
-
-_APPROACH = """\
-def stage{n}_guidance(keypoints, action_sequence):
-    # {comment}
-{weights}
-    target_idx = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
-    target_pos = keypoints[target_idx].mean(dim=0)
-    dists = torch.norm(action_sequence - target_pos, dim=-1)
-    reward = -(dists ** 2 * weights).sum(dim=1)
-    return reward.mean()
-"""
-
-_GRASP = """\
-def stage{n}_guidance(keypoints, action_sequence):
-    # {comment}
-{weights}
-    target_idx = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
-    grasp_pos = keypoints[target_idx].mean(dim=0){offset}
-    xy_dist = torch.norm(action_sequence[..., :2] - grasp_pos[:2], dim=-1)
-    # height target: {lift:.3f} m above the grasp point (clear of the object's top) until the
-    # gripper is within {funnel:.3f} m of it horizontally, then down (a descent beside the object
-    # knocks it away); gated on a detached distance so the gate never pushes the gripper
-    # sideways. The horizontal error weighs {xy_weight:.1f}x: enough that hovering over the
-    # object beats hovering at the funnel's rim, where the height target is still high.
-    over = torch.clamp(xy_dist.detach() / {funnel:.3f}, max=1.0) ** 2
-    z_dist = torch.abs(action_sequence[..., 2] - (grasp_pos[2] + {lift:.3f} * over))
-    reward = -(({xy_weight:.1f} * xy_dist ** 2 + z_dist ** 2) * weights).sum(dim=1)
-    return reward.mean()
-"""
-
-_PLACE = """\
-def stage{n}_guidance(keypoints, action_sequence):
-    # {comment}
-{weights}
-    dest_idx = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
-    dest_center = keypoints[dest_idx].mean(dim=0){offset}
-    release_z = dest_center[2] + {dz_low:.3f}
-    hover_z = dest_center[2] + {dz_high:.3f}
-    xy_dist = torch.norm(action_sequence[..., :2] - dest_center[:2], dim=-1)
-    # height target: the hover height until the gripper is within {funnel:.3f} m of the centre
-    # horizontally, then down to the release height, flat near the centre (gated on a detached
-    # distance, as the grasp): the chunk lowers the object as soon as it is over the {dest}
-    over = torch.clamp(xy_dist.detach() / {funnel:.3f}, max=1.0) ** 4
-    z_target = release_z + (hover_z - release_z) * over
-    z_dist = torch.abs(action_sequence[..., 2] - z_target)
-    reward = -((xy_dist ** 2 + z_dist ** 2) * weights).sum(dim=1)
-    return reward.mean()
-"""
-
-
-def funnel_xy_weight(lift: float, funnel: float = FUNNEL_M) -> float:
-    """Weight of the grasp stage's squared horizontal error against its squared height error.
-
-    At the approach height, a point ``r`` from the grasp point inside the funnel costs
-    ``k r² + lift² (1 - r² / funnel²)²``; it falls all the way in (no ring of optima around
-    the object) when ``k > 2 lift² / funnel²``. Returns 1.5 times that bound, at least 1.
-    """
-    return max(1.0, 3.0 * (lift / funnel) ** 2)
-
-
-def _indices(labels: list[str], name: str) -> list[int]:
-    return [i for i, label in enumerate(labels) if label == name]
-
-
-def _centre_offset(kp: np.ndarray, idx: list[int], centre: list[float] | None) -> tuple[np.ndarray, str]:
-    """(centre (3,), source text adding it to the mean of keypoints ``idx``): the object's
-    estimated centre where the request has one, else the keypoint mean itself (no text)."""
-    mean = kp[idx].mean(axis=0)
-    if centre is None:
-        return mean, ""
-    dx, dy, dz = np.asarray(centre) - mean
-    return np.asarray(centre, dtype=np.float64), (
-        f" + torch.tensor([{dx:.4f}, {dy:.4f}, {dz:.4f}], device=keypoints.device)"
-        "  # to the estimated centre")
-
-
-def touch_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
-    idx = _indices(request.labels, parsed.target)
-    return (
-        "# Task breakdown:\n"
-        f"# Stage 1: Move the gripper to touch the {parsed.target}\n\n"
-        "num_stages = 1\n\n"
-        + _APPROACH.format(n=1, comment=f"pull the trajectory to the centre of the {parsed.target}",
-                           weights=_WEIGHTS.format(late=0.7), idx=idx)
-    )
-
-
-def place_source(parsed: ParsedInstruction, request: RewardRequest) -> str:
-    kp = np.asarray(request.keypoints)
-    src, dst = _indices(request.labels, parsed.target), _indices(request.labels, parsed.destination)
-    lowest = float(kp[:, 2].min())  # stands in for the table
-    # the gripper holds the object about half-way up: half its visible height above the table
-    src_top = float(kp[src, 2].max())
-    grasp_height = float(np.clip((src_top - lowest) / 2, 0.01, 0.10))
-    grasp_centre, grasp_offset = _centre_offset(kp, src, request.centres.get(parsed.target))
-    lift = src_top - grasp_centre[2] + APPROACH_M
-    dest_centre, dest_offset = _centre_offset(kp, dst, request.centres.get(parsed.destination))
-    dz_low = float(kp[dst, 2].max()) + grasp_height + CLEARANCE_M - dest_centre[2]
-    return (
-        "# Task breakdown:\n"
-        f"# Stage 1: Move the gripper to grasp the {parsed.target}\n"
-        f"# Stage 2: Carry the {parsed.target} above the {parsed.destination} and lower it onto it\n\n"
-        "num_stages = 2\n\n"
-        + _GRASP.format(n=1, comment=f"grasp: over the centre of the {parsed.target}, then down to it",
-                        weights=_WEIGHTS.format(late=0.7), idx=src, offset=grasp_offset, lift=lift,
-                        funnel=FUNNEL_M, xy_weight=funnel_xy_weight(lift))
-        + "\n"
-        + _PLACE.format(n=2, comment=f"place: xy over the {parsed.destination}, hover, then lower",
-                        weights=_WEIGHTS.format(late=0.6), idx=dst, offset=dest_offset, dz_low=dz_low,
-                        dz_high=dz_low + HOVER_M, funnel=PLACE_FUNNEL_M, dest=parsed.destination)
-    )
 
 
 _GRASP_WORDS = re.compile(r"\b(grasp|grab|pick|seize)\b", re.I)
@@ -229,10 +121,14 @@ class MockVLM(VLMClient):
             stage, guidance, decision, evidence = decide_stage(request)
             return (f"stage {stage}\nguidance: {'yes' if guidance else 'no'}\n"
                     f"decision: {decision}\nevidence: {evidence}\n")
-        objects = list(dict.fromkeys(request.labels))
-        parsed = parse_instruction(request.instruction, objects)
-        source = touch_source(parsed, request) if parsed.family == "touch" else place_source(parsed, request)
+        spec, family = plan(request)
+        if self.cfg.answer == "spec":
+            lead = ("Here is the spec again; I do not see a different way to write it."
+                    if query.kind == "repair" else
+                    f"The instruction is a {family} task; the reward spec follows.")
+            return f"{lead}\n\n```json\n{json.dumps(spec, indent=1)}\n```\n"
+        source = compile_spec(spec, request)
         lead = ("Here is the program again; I do not see a different way to write it."
                 if query.kind == "repair" else
-                f"The instruction is a {parsed.family} task; the program follows.")
+                f"The instruction is a {family} task; the program follows.")
         return f"{lead}\n\n```python\n{source}```\n"

@@ -218,7 +218,8 @@ def test_mock_is_deterministic(vlm):
 
 
 @pytest.mark.parametrize("text, says", [
-    ("open the drawer", "touch instructions"),
+    ("open the drawer", "cannot tell whose drawer"),
+    ("sing a song", "names no action it knows"),
     ("touch the purple cube", "no object in the scene matches 'purple cube'"),
     ("touch the green one", "ambiguous"),
     ("put the red cube", "not where"),
@@ -229,6 +230,7 @@ def test_unsupported_instructions_fail_clearly(text, says):
     with pytest.raises(RewardGenerationFailed, match=says) as info:
         vlm.generate_rewards(request(text))
     assert text in str(info.value)
+    assert "the mock VLM plans: touch X" in str(info.value)  # what it understands
     assert vlm.transcript.exchanges == []  # nothing was answered
 
 
