@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import logging
 import os
 import sys
@@ -22,7 +23,11 @@ COMMANDS = {
     "replay": "replay",
     "eval": "evaluate",
     "bench": "bench",
+    "list": "listing",
+    "docs": "docs",
 }
+# Commands other engineers add register here when their module exists (vls vlm ...).
+OPTIONAL_COMMANDS = {"vlm": "vlm"}
 
 EPILOG = """\
 typical session:
@@ -53,6 +58,24 @@ def _load(module: str):
     return importlib.import_module(f"vls.commands.{module}")
 
 
+def _available(commands: dict[str, str]) -> dict[str, str]:
+    out = dict(commands)
+    for name, module in OPTIONAL_COMMANDS.items():
+        if importlib.util.find_spec(f"vls.commands.{module}") is not None:
+            out[name] = module
+    return out
+
+
+def version() -> str:
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as dist_version
+
+    try:
+        return dist_version("vls")
+    except PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def build_parser(commands: dict[str, str]) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="vls",
@@ -61,6 +84,7 @@ def build_parser(commands: dict[str, str]) -> argparse.ArgumentParser:
         epilog=EPILOG,
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
+    parser.add_argument("--version", action="version", version=f"vls {version()}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, module in commands.items():
         mod = _load(module)
@@ -75,21 +99,65 @@ def build_parser(commands: dict[str, str]) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
-    parser = build_parser(COMMANDS)
+    parser = build_parser(_available(COMMANDS))
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
         return 2
+    args._argv = list(argv) if argv is not None else sys.argv[1:]
+    verbose = getattr(args, "verbose", False)
     logging.basicConfig(
-        level=logging.DEBUG if getattr(args, "verbose", False) else logging.INFO,
+        level=logging.DEBUG if verbose else logging.INFO,
         format="%(levelname)s %(name)s: %(message)s",
     )
     logging.getLogger("OpenGL").setLevel(logging.WARNING)  # PyOpenGL's import chatter
     try:
         return int(args._module.run(args) or 0)
-    except (ValueError, FileNotFoundError) as exc:
-        print(f"vls {args.command}: error: {exc}", file=sys.stderr)
-        return 2
+    except KeyboardInterrupt:
+        import signal
+
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C during clean-up is quiet
+        hook = getattr(args._module, "interrupted", None)
+        try:
+            message = hook(args) if hook is not None else "interrupted"
+        except Exception:  # noqa: BLE001 (the count is a courtesy; the exit code is what matters)
+            message = "interrupted"
+        print(f"\nvls {args.command}: {message}", file=sys.stderr, flush=True)
+        return 130
+    except Exception as exc:  # noqa: BLE001 (one line for the user; -v shows the traceback)
+        if verbose:
+            raise
+        code, message = explain(exc)
+        print(f"vls {args.command}: error: {message}", file=sys.stderr)
+        return code
+
+
+def explain(exc: BaseException) -> tuple[int, str]:
+    """(exit code, one-line message) for an exception that reached the command line.
+
+    Bad input (ValueError, a missing or unusable file) exits 2; everything else exits 1 and
+    names its type, with ``-v`` for the traceback.
+    """
+    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    if _out_of_memory(exc):
+        return 1, ("out of memory: the run asked for more than this machine has; lower "
+                   "--set steering.batch_size (particles per chunk, the paper uses 10-20) or "
+                   f"steering.num_steps ({text[:160]})")
+    if isinstance(exc, (ValueError, FileNotFoundError, NotADirectoryError, IsADirectoryError,
+                        PermissionError, UnicodeDecodeError)):
+        return 2, text
+    if isinstance(exc, ImportError):
+        return 1, f"{text} (a missing optional part? see README: Install)"
+    return 1, f"{type(exc).__name__}: {text} (run with -v for the traceback)"
+
+
+def _out_of_memory(exc: BaseException) -> bool:
+    if isinstance(exc, MemoryError):
+        return True
+    name = type(exc).__name__
+    text = str(exc)
+    return name == "OutOfMemoryError" or (isinstance(exc, RuntimeError) and (
+        "out of memory" in text or "can't allocate memory" in text or "not enough memory" in text))
 
 
 if __name__ == "__main__":

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import math
+import re
 import types
 import typing
 from pathlib import Path
@@ -63,16 +65,25 @@ def _coerce(tp: Any, value: Any, where: str) -> Any:
             raise ValueError(f"{where}: expected a mapping, got {value!r}")
         return dict(value)
     if tp is float and isinstance(value, (int, float)) and not isinstance(value, bool):
-        return float(value)
+        return _finite(float(value), where)
     if tp is float and isinstance(value, str):  # YAML 1.1 reads "3e-3" (no dot) as a string
         try:
-            return float(value)
+            number = float(value)
         except ValueError:
             raise ValueError(f"{where}: expected a number, got {value!r}") from None
+        return _finite(number, where)
     if tp is int and isinstance(value, bool):
         raise ValueError(f"{where}: expected an int, got {value!r}")
     if tp in (int, str, bool) and not isinstance(value, tp):
         raise ValueError(f"{where}: expected {tp.__name__}, got {value!r}")
+    return value
+
+
+def _finite(value: float, where: str) -> float:
+    """Every float option is a finite number: nan and inf are refused (None means "unbounded"
+    where a field allows it)."""
+    if not math.isfinite(value):
+        raise ValueError(f"{where}: {value!r} is not a finite number")
     return value
 
 
@@ -113,13 +124,39 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
     return out
 
 
-def load_yaml(path: str | Path) -> dict:
+def read_text_file(path: str | Path, what: str = "file") -> str:
+    """The text of a user-given file, or a one-line error: missing, a folder, unreadable, binary."""
     path = Path(path)
     if not path.exists():
-        raise FileNotFoundError(f"config file {path} does not exist")
-    data = yaml.safe_load(path.read_text()) or {}
+        raise FileNotFoundError(f"{what} {path} does not exist")
+    if path.is_dir():
+        raise ValueError(f"{what} {path} is a folder, not a file")
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ValueError(f"{what} {path} cannot be read: {exc.strerror or exc}") from None
+    if b"\0" in raw[:8192]:
+        raise ValueError(f"{what} {path} is a binary file, not text")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{what} {path} is not UTF-8 text (byte {exc.start})") from None
+
+
+def load_yaml(path: str | Path, what: str = "config file") -> dict:
+    """A YAML mapping from ``path``; malformed YAML is a one-line ValueError naming the file,
+    line and column."""
+    path = Path(path)
+    text = read_text_file(path, what)
+    try:
+        data = yaml.safe_load(text) or {}
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark is not None else ""
+        problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+        raise ValueError(f"{what} {path} is not valid YAML{at}: {problem}") from None
     if not isinstance(data, dict):
-        raise ValueError(f"config file {path} must hold a mapping at the top level")
+        raise ValueError(f"{what} {path} must hold a mapping at the top level")
     return data
 
 
@@ -140,6 +177,65 @@ def _deep_merge(a: dict, b: dict) -> dict:
     for k, v in b.items():
         out[k] = _deep_merge(out[k], v) if isinstance(v, dict) and isinstance(out.get(k), dict) else v
     return out
+
+
+def field_docs(cls: type) -> dict[str, str]:
+    """``{field: doc}`` from a config dataclass's docstring, where fields are documented as
+    ``name: text`` (or ``a / b: text``, ``a, b: text``) lines with indented continuations."""
+    names = {f.name for f in dataclasses.fields(cls)}
+    docs: dict[str, str] = {}
+    current: list[str] = []
+    for line in (cls.__doc__ or "").splitlines():
+        m = re.match(r"^\s{0,8}([A-Za-z_][\w ,/]*?):\s+(.*)$", line)
+        keys = [k.strip() for k in re.split(r"[,/]", m.group(1))] if m else []
+        if keys and all(k in names for k in keys):
+            current = keys
+            for k in keys:
+                docs[k] = m.group(2).strip()
+        elif current and line.startswith((" " * 8, "\t")) and line.strip():
+            for k in current:
+                docs[k] += " " + line.strip()
+        else:
+            current = []
+    return docs
+
+
+def describe(cls: type, prefix: str = "", value: Any = None) -> list[dict[str, str]]:
+    """Every key of config dataclass ``cls``, nested sections flattened to ``a.b``: rows of
+    ``{"key", "type", "default", "doc"}`` in field order. ``value``: an instance whose values
+    are the defaults to show (e.g. a run config with its preset applied); default ``cls()``."""
+    hints = typing.get_type_hints(cls)
+    docs = field_docs(cls)
+    value = cls() if value is None else value
+    defaults = to_dict(value)
+    rows = []
+    for f in dataclasses.fields(cls):
+        if not f.init:
+            continue
+        tp = hints[f.name]
+        key = f"{prefix}{f.name}"
+        if dataclasses.is_dataclass(tp):
+            doc = docs.get(f.name) or (tp.__doc__ or "").strip().split("\n\n")[0].replace("\n", " ")
+            rows.append({"key": key, "type": f"section ({tp.__name__})", "default": "", "doc": doc})
+            rows.extend(describe(tp, key + ".", getattr(value, f.name)))
+            continue
+        rows.append({"key": key, "type": _type_name(tp), "default": json.dumps(defaults[f.name]),
+                     "doc": docs.get(f.name, "")})
+    return rows
+
+
+def _type_name(tp: Any) -> str:
+    origin = typing.get_origin(tp)
+    if origin is typing.Literal:
+        return " \\| ".join(json.dumps(a) for a in typing.get_args(tp))
+    if origin in (typing.Union, types.UnionType):
+        return " \\| ".join(_type_name(a) for a in typing.get_args(tp))
+    if origin is not None:
+        args = ", ".join(_type_name(a) for a in typing.get_args(tp))
+        return f"{origin.__name__}[{args}]"
+    if tp is type(None):
+        return "null"
+    return getattr(tp, "__name__", str(tp))
 
 
 def save_config(cfg: Any, path: str | Path) -> None:

@@ -37,6 +37,7 @@ def checkpoint_path(name: str) -> Path:
 
 def _existing(path: Path, what: str) -> Path:
     if not path.exists():
-        choices = sorted(p.name for p in path.parent.iterdir()) if path.parent.exists() else []
+        choices = sorted(p.name for p in path.parent.iterdir()
+                         if not p.name.startswith((".", "_"))) if path.parent.exists() else []
         raise FileNotFoundError(f"no {what} {path.name!r} in {path.parent}; available: {choices}")
     return path

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 from pathlib import Path
 
 from vls.cli import add_common
@@ -27,7 +28,8 @@ ignored in favour of the suite's `seed`.
 
 examples:
   vls eval --suite configs/suites/quick.yaml --out outputs/eval_quick
-  vls eval --suite configs/suites/readme.yaml --backend ray --workers 2 --out outputs/readme
+  vls eval --suite configs/suites/product.yaml --workers 2 --out outputs/product --write-docs docs/results.md
+  vls eval --suite experiments/001-touch-cube/touch_main.yaml --backend ray --workers 2 --out outputs/touch_main
   vls eval --suite my.yaml --backend ray --address ray://head:10001 --out outputs/big
 """
 
@@ -45,13 +47,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="when resuming, run the episodes that crashed last time again")
     parser.add_argument("--episodes", type=int, default=None,
                         help="override the suite's episodes per cell")
+    parser.add_argument("--write-docs", metavar="FILE", default=None,
+                        help="also render the results into FILE (docs/results.md) and the README's "
+                             "results block (vls docs results)")
     add_common(parser, out="outputs/eval")
 
 
 def _suite_path(text: str) -> Path:
     path = Path(text)
     if path.exists():
-        return path
+        from vls.commands.checks import input_file
+
+        return input_file(path, "suite file")
     from vls.resources import config_path
 
     try:
@@ -65,7 +72,10 @@ def _preflight(suite) -> None:
     episode of it would crash the same way)."""
     from vls.evaluation import make_jobs
     from vls.policies import load_policy
-    from vls.runner import job_config
+
+    job_config = _job_config()
+    if job_config is None:
+        return
 
     seen: dict[tuple, str] = {}
     for job in make_jobs(suite):
@@ -75,6 +85,29 @@ def _preflight(suite) -> None:
         seen[job.cell] = cfg.checkpoint
     for checkpoint in sorted(set(seen.values())):
         load_policy(checkpoint, "cpu")  # FileNotFoundError / CheckpointError (a ValueError)
+
+
+def _job_config():
+    """``job_config(job) -> RunConfig`` wherever the eval jobs live (they move out of the runner)."""
+    import importlib
+
+    for module in ("vls.evaluation.jobs", "vls.evaluation.episode", "vls.evaluation", "vls.runner"):
+        try:
+            fn = getattr(importlib.import_module(module), "job_config", None)
+        except ImportError:
+            fn = None
+        if fn is not None:
+            return fn
+    logger.debug("no job_config found; skipping the preflight")
+    return None
+
+
+def interrupted(args: argparse.Namespace) -> str:
+    """The line `vls` prints on Ctrl-C: stored episodes against the suite's total."""
+    out = Path(args.out)
+    done = len(list(out.glob("episodes/*/*.json")))
+    total = getattr(args, "_total", None) or "?"
+    return f"interrupted: {done}/{total} episodes saved in {out / 'episodes'}; rerun the same command to resume"
 
 
 def run(args: argparse.Namespace) -> int:
@@ -93,8 +126,9 @@ def run(args: argparse.Namespace) -> int:
         try:
             require_ray()
         except RuntimeError as exc:
-            print(f"vls eval: error: {exc}")
+            print(f"vls eval: error: {exc}", file=sys.stderr)
             return 2
+    args._total = suite.num_episodes
     logger.info("suite %s: %d cells × %d episodes = %d episodes on %s (%s workers)",
                 args.suite, suite.num_cells, suite.episodes, suite.num_episodes, args.backend,
                 getattr(backend, "workers", "?"))
@@ -108,4 +142,13 @@ def run(args: argparse.Namespace) -> int:
     if errors:
         print(f"{errors} episode(s) crashed; their errors are in {args.out}/episodes/*/*.json")
     print(f"results: {Path(args.out) / 'results.md'} (also results.json, results.png, cells/)")
+    if args.write_docs:
+        import shlex
+
+        from vls.commands.docs import write_results_docs
+
+        argv = getattr(args, "_argv", None) or ["eval", "--suite", args.suite, "--out", args.out]
+        command = "vls " + " ".join(shlex.quote(a) for a in argv)
+        written = write_results_docs(args.out, args.write_docs, command=command)
+        print("docs: " + ", ".join(str(p) for p in written))
     return 0

@@ -45,6 +45,34 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_common(parser)  # --config/--set change the recorded config (what-if); seeds stay recorded
 
 
+# What a what-if may change: the sampler and the controller (and which of them, by method or
+# preset). Task, scene, policy, perception and VLM keys would replay another episode than the
+# recorded one, so they are refused.
+WHAT_IF_SECTIONS = ("steering", "controller")
+WHAT_IF_KEYS = ("method", "preset")
+
+
+def check_what_if(overrides: list[str], config_file: str | None) -> None:
+    """Refuse ``--set`` keys (and ``--config`` top-level keys) that are not sampler/controller
+    options: a replay re-decides the recorded moments, it cannot change the world or the task."""
+    from vls.config import load_yaml, parse_override
+
+    keys = [".".join(parse_override(text)[0]) for text in overrides]
+    if config_file:
+        data = load_yaml(config_file)
+        keys += [k if k not in WHAT_IF_SECTIONS or isinstance(v, dict) else f"{k}=<not a mapping>"
+                 for k, v in data.items()]
+    for key in keys:
+        head = key.split(".", 1)[0]
+        if key in WHAT_IF_KEYS or (head in WHAT_IF_SECTIONS and key != head):
+            continue
+        if head in WHAT_IF_SECTIONS and config_file and key == head:
+            continue
+        raise ValueError(f"replay what-ifs change only sampler and controller options "
+                         f"(steering.*, controller.*, method, preset); {key!r} would change the "
+                         "recorded episode itself: use vls run for it")
+
+
 def _episodes(path: Path) -> list[Path]:
     if (path / "recording.h5").exists() or path.suffix == ".h5":
         return [path]
@@ -56,10 +84,22 @@ def _episodes(path: Path) -> list[Path]:
 
 
 def run(args: argparse.Namespace) -> int:
+    from vls.commands.checks import check_device
     from vls.recording import RecordingError
     from vls.replay import replay_episode, write_replay
 
+    if args.no_check and args.rerun is None:
+        raise ValueError("--no-check only applies with --rerun (export without re-running the sampler)")
+    if args.rerun is not None:
+        import importlib.util
+
+        if importlib.util.find_spec("rerun") is None:
+            raise ValueError("--rerun needs rerun-sdk: pip install 'vls[rerun]' (or pip install rerun-sdk)")
+    check_what_if(args.overrides, args.config)
+    check_device(args.device)
     root = Path(args.episode_dir)
+    if not root.exists():
+        raise FileNotFoundError(f"{root} does not exist; pass an episode folder written by vls run")
     episodes = _episodes(root)
     several = len(episodes) > 1
     results = []

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 from pathlib import Path
 
@@ -45,11 +46,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--device", help="torch device (default cpu)")
     parser.add_argument("--max-steps", type=int, help="control steps per episode (default: the task's)")
     parser.add_argument("--no-video", action="store_true", help="skip the MP4s (faster)")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="replace the results already in --out (default: refuse a used folder)")
+    parser.add_argument("--print-config", action="store_true",
+                        help="print the resolved options (step counts resolved) and exit")
     add_common(parser, out="outputs/run")
+
+# what `vls run` writes under --out: a folder holding only these may be overwritten
+OWNED = ("episodes", "summary.json", "config.yaml")
 
 
 def resolve_config(args: argparse.Namespace):
-    from vls.runner import build_run_config
+    try:
+        from vls.run_config import build_run_config
+    except ImportError:  # before the run config moved out of the runner
+        from vls.run_config import build_run_config
 
     flags = []
     for name, key in (("task", "task"), ("instruction", "instruction"), ("method", "method"),
@@ -67,16 +78,70 @@ def resolve_config(args: argparse.Namespace):
 
 
 def _yaml_scalar(value) -> str:
-    import json
-
     return json.dumps(value) if isinstance(value, str) else str(value).lower() if isinstance(value, bool) else str(value)
 
 
+def resolved_dict(cfg) -> dict:
+    """The run config as a dict with its 0/None placeholders resolved: ``max_steps`` (the task's
+    horizon), ``action_steps`` (the policy's), ``steering.mcmc_steps`` (by policy kind)."""
+    from vls.config import to_dict
+
+    data = to_dict(cfg)
+    try:
+        from vls.policies.checkpoint import resolve_checkpoint
+
+        folder = resolve_checkpoint(cfg.checkpoint)
+        pcfg = json.loads((folder / "config.json").read_text())
+        pcfg = pcfg.get("policy", pcfg)
+        kind = pcfg.get("kind", cfg.policy)
+        if not data["action_steps"] and "n_action_steps" in pcfg:
+            data["action_steps"] = pcfg["n_action_steps"]
+        data["checkpoint"] = str(folder)
+        data["policy_kind"] = kind
+    except Exception as exc:  # noqa: BLE001 (a missing checkpoint is reported when the run starts)
+        logger.debug("could not read the policy's config: %s", exc)
+    if data["steering"].get("mcmc_steps") is None and "policy_kind" in data:
+        data["steering"]["mcmc_steps"] = 4 if data["policy_kind"] == "diffusion" else 1  # the paper's M
+    if not data["max_steps"]:
+        try:
+            from sim import make_env
+
+            env = make_env(cfg.task, cfg.perturbation, cfg.seed)
+            data["max_steps"] = int(env.task.horizon)
+            env.close()
+        except Exception as exc:  # noqa: BLE001
+            logger.debug("could not read the task's horizon: %s", exc)
+    return data
+
+
+def interrupted(args: argparse.Namespace) -> str:
+    """The line `vls` prints on Ctrl-C: how many episodes reached the output folder."""
+    out = Path(args.out)
+    done = len(list(out.glob("episodes/*/episode.json")))
+    total = getattr(args, "_total", None) or args.episodes or "?"
+    return (f"interrupted: {done}/{total} episodes saved in {out / 'episodes'} (no summary.json); "
+            f"rerun with --overwrite to start again")
+
+
 def run(args: argparse.Namespace) -> int:
+    from vls.commands.checks import check_batch_size, check_device, prepare_out
     from vls.runner import format_summary, run_episodes
 
+    if args.config:
+        from vls.commands.checks import input_file
+
+        input_file(args.config, "config file")
     cfg = resolve_config(args)
+    args._total = cfg.episodes
+    if args.print_config:
+        import yaml
+
+        print(yaml.safe_dump(resolved_dict(cfg), sort_keys=False), end="")
+        return 0
+    check_device(cfg.device)
+    check_batch_size(cfg.steering.batch_size)
     out = Path(args.out)
+    prepare_out(out, overwrite=args.overwrite, owned=OWNED, command="vls run")
     logger.info("%d episode(s) of %s / %r with %s (%s policy, %s VLM), seeds %d..%d", cfg.episodes, cfg.task,
                 cfg.instruction or "default instruction", cfg.method, cfg.policy, cfg.vlm.backend,
                 cfg.seed, cfg.seed + cfg.episodes - 1)
@@ -86,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
     first = out / "episodes" / "0000"
     if first.exists():
         print(f"per episode: {first}/ ({', '.join(sorted(p.name for p in first.iterdir()))})")
-    print(f"replay one offline: vls replay {out / 'episodes' / '0000'}")
+    if (first / "recording.h5").exists():
+        print(f"replay one offline: vls replay {first}")
     errors = sum(1 for r in summary["episodes"] if r.get("error"))
     return 1 if errors == summary["n_episodes"] else 0
