@@ -124,6 +124,6 @@
     <position name="actuator5" class="panda_small" joint="joint5"/>
     <position name="actuator6" class="panda_small" joint="joint6"/>
     <position name="actuator7" class="panda_small" joint="joint7"/>
-    <position name="gripper" class="panda" tendon="split" kp="800" dampratio="1" ctrlrange="0 0.04" forcerange="-60 60"/>
+    <position name="gripper" class="panda" tendon="split" kp="800" dampratio="1" inheritrange="0" ctrlrange="0 0.04" forcerange="-60 60"/>
   </actuator>
 </mujoco>
