@@ -9,12 +9,21 @@ as the mock). Everything else lives here, the same for every backend:
 - the repair loop for reward programs: extract the code, compile it in the sandbox
   (``rewards.compile_program``), and on rejection send the reason, line and short message back,
   at most ``cfg.max_repairs`` answers, then ``RewardGenerationFailed``;
-- stage queries: render, ask, parse ``stage N / guidance`` (re-asking on unreadable replies).
+- reward specs (``cfg.answer == "spec"``): the reply's JSON is validated against the
+  published schema and the scene, compiled by trusted code (``rewards.vlm.spec``) into source,
+  and that source goes through the same sandbox; an invalid spec is sent back like a rejected
+  program;
+- stage queries: render, ask, parse ``stage N / guidance`` or the same as JSON (re-asking on
+  unreadable replies);
+- the per-episode time budget (``cfg.time_budget_s``, reset by ``new_transcript``) and a
+  "waiting for the VLM (N s)..." log line every ``cfg.wait_notice_s`` while a request runs.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
@@ -34,6 +43,8 @@ from rewards.vlm.parsing import extract_code, parse_stage_decision, parse_stage_
 from rewards.vlm.prompting import (
     render_repair,
     render_reward_prompt,
+    render_spec_prompt,
+    render_spec_repair,
     render_stage_prompt,
     render_stage_repair,
 )
@@ -51,12 +62,18 @@ class Query:
     messages: the whole conversation so far, the last one from the user.
     request: the ``RewardRequest`` or ``StageRequest`` it was rendered from.
     request_hash: content hash of ``kind`` and ``messages`` (``hashing.request_hash``).
+    response_schema: ``(name, JSON Schema)`` the answer must follow (spec mode), or None;
+        backends that can constrain decoding pass it to the server.
+    timeout_s: seconds this request may take (``cfg.timeout_s``, less when the episode's time
+        budget has less left), or None.
     """
 
     kind: str
     messages: list[Message]
     request: RewardRequest | StageRequest
     request_hash: str
+    response_schema: tuple[str, dict[str, Any]] | None = None
+    timeout_s: float | None = None
 
 
 class VLMClient:
@@ -72,7 +89,9 @@ class VLMClient:
         self.transcript = Transcript()
         self.cache = ReplyCache(cfg.cache_dir) if cfg.cache_dir else None
         self.calls = 0  # answers produced by the backend itself (not from the cache)
+        self.episode_wait_s = 0.0  # seconds spent waiting for the backend since new_transcript()
         self._listeners: list[Callable[[dict[str, Any]], None]] = []
+        self.pool = None  # the rewards.pool.WorkerPool programs are checked on; None = the default
 
     # ---- what a backend implements -------------------------------------------------------
     def _complete(self, query: Query) -> str:
@@ -84,8 +103,10 @@ class VLMClient:
         self._listeners.append(fn)
 
     def new_transcript(self) -> Transcript:
-        """Start an empty transcript (e.g. per episode) and return the finished one."""
+        """Start an empty transcript (e.g. per episode) and return the finished one; the
+        episode's VLM time budget starts again."""
         done, self.transcript = self.transcript, Transcript()
+        self.episode_wait_s = 0.0
         return done
 
     def _record(self, exchange: Exchange) -> None:
@@ -99,7 +120,37 @@ class VLMClient:
     def _options(self) -> dict[str, Any]:
         return {"temperature": self.cfg.temperature, "max_tokens": self.cfg.max_tokens}
 
-    def _ask(self, kind: str, messages: list[Message], request: RewardRequest | StageRequest) -> tuple[str, Exchange]:
+    def _timed_complete(self, query: Query) -> str:
+        """``_complete`` under the episode's time budget, logging while it waits."""
+        budget = self.cfg.time_budget_s
+        if budget is not None:
+            left = budget - self.episode_wait_s
+            if left <= 0:
+                raise VLMRequestError(
+                    f"the VLM time budget of this episode ({budget:g} s, vlm.time_budget_s) is spent; "
+                    "no more requests are sent this episode")
+            query.timeout_s = min(self.cfg.timeout_s, left)
+        else:
+            query.timeout_s = self.cfg.timeout_s
+        done = threading.Event()
+        start = time.monotonic()
+
+        def notice() -> None:
+            every = self.cfg.wait_notice_s
+            while not done.wait(every):
+                logger.info("waiting for the VLM (%d s)... %s %s request to %s", round(time.monotonic() - start),
+                            self.name, query.kind, self.model or "(default model)")
+
+        ticker = threading.Thread(target=notice, name="vlm-wait-notice", daemon=True)
+        ticker.start()
+        try:
+            return self._complete(query)
+        finally:
+            done.set()
+            self.episode_wait_s += time.monotonic() - start
+
+    def _ask(self, kind: str, messages: list[Message], request: RewardRequest | StageRequest,
+             response_schema: tuple[str, dict[str, Any]] | None = None) -> tuple[str, Exchange]:
         """Reply to ``messages`` through the cache; the exchange is returned unrecorded so the
         caller can add the program and verdict first."""
         rh = request_hash(kind, messages)
@@ -108,7 +159,7 @@ class VLMClient:
         reply = self.cache.get(key) if use_cache else None
         cached = reply is not None
         if reply is None:
-            reply = self._complete(Query(kind, messages, request, rh))
+            reply = self._timed_complete(Query(kind, messages, request, rh, response_schema))
             if not isinstance(reply, str):
                 raise TypeError(f"{type(self).__name__}._complete returned {type(reply).__name__}, not str")
             self.calls += 1
@@ -129,16 +180,22 @@ class VLMClient:
         or when the model stays unreachable; configuration errors (``VLMConfigError``) propagate.
         """
         from rewards import ProgramRejected, compile_program  # the sandbox; imported late
+        from rewards.vlm.spec import SCHEMA, SpecInvalid, compile_spec, extract_spec
 
+        spec_mode = self.cfg.answer == "spec"
         images = [request.annotated_image] if (self.cfg.send_images and request.annotated_image is not None) else []
-        prompt = render_reward_prompt(request, self.cfg.patterns, with_image=bool(images))
+        if spec_mode:
+            prompt = render_spec_prompt(request, with_image=bool(images))
+        else:
+            prompt = render_reward_prompt(request, self.cfg.patterns, with_image=bool(images))
         messages = [Message("user", prompt, images)]
+        schema = ("reward_spec", SCHEMA) if spec_mode else None
         failures: list[tuple[str, str]] = []
         first_hash = ""
         for attempt in range(1, self.cfg.max_repairs + 1):
             kind = "reward" if attempt == 1 else "repair"
             try:
-                reply, exchange = self._ask(kind, messages, request)
+                reply, exchange = self._ask(kind, messages, request, schema)
             except VLMCannotAnswer as e:
                 raise RewardGenerationFailed(request.instruction, failures, str(e)) from e
             except VLMRequestError as e:
@@ -149,7 +206,7 @@ class VLMClient:
                 source = extract_code(reply)
                 exchange.program = source
                 program = compile_program(source, num_keypoints=request.num_keypoints,
-                                          horizon=request.horizon)
+                                          horizon=request.horizon, pool=self.pool)
             except NoCodeFound as e:
                 reason, message = "format", str(e)
             except ProgramRejected as e:
@@ -171,10 +228,9 @@ class VLMClient:
             logger.warning("reward program rejected (%s): %s; %d tr%s left", reason, message,
                            tries_left, "y" if tries_left == 1 else "ies")
             if tries_left:
-                messages = messages + [
-                    Message("assistant", reply),
-                    Message("user", render_repair(reason, message, line, col, tries_left - 1, detail)),
-                ]
+                follow = (render_spec_repair(reason, message, tries_left - 1) if spec_mode else
+                          render_repair(reason, message, line, col, tries_left - 1, detail))
+                messages = messages + [Message("assistant", reply), Message("user", follow)]
         raise RewardGenerationFailed(request.instruction, failures,
                                      f"{self.cfg.max_repairs} answer(s) rejected by the sandbox")
 
@@ -190,11 +246,12 @@ class VLMClient:
         if self.cfg.send_images:
             images = [im for im in (request.initial_image, request.current_image) if im is not None]
         messages = [Message("user", render_stage_prompt(request, with_images=bool(images)), images)]
+        stage_schema = ("stage_decision", STAGE_DECISION_SCHEMA) if self.cfg.answer == "spec" else None
         problems: list[str] = []
         for attempt in range(1, self.cfg.max_repairs + 1):
             kind = "stage" if attempt == 1 else "stage_repair"
             try:
-                reply, exchange = self._ask(kind, messages, request)
+                reply, exchange = self._ask(kind, messages, request, stage_schema)
             except VLMRequestError as e:
                 raise StageQueryFailed(f"stage query: model unreachable: {e}") from e
             try:
@@ -215,6 +272,20 @@ class VLMClient:
             return decision
         raise StageQueryFailed(f"no readable stage decision in {self.cfg.max_repairs} answer(s): "
                                + "; ".join(problems))
+
+
+# A stage decision as JSON (spec mode asks servers for it); parse_stage_decision reads both forms.
+STAGE_DECISION_SCHEMA: dict[str, Any] = {
+    "type": "object",
+    "additionalProperties": False,
+    "required": ["stage", "guidance", "decision", "evidence"],
+    "properties": {
+        "stage": {"type": "integer", "minimum": 0, "maximum": 8},
+        "guidance": {"enum": ["yes", "no"]},
+        "decision": {"enum": ["advance", "maintain", "reinforce"]},
+        "evidence": {"type": "string", "maxLength": 200},
+    },
+}
 
 
 def _rejection_message(exc: Exception) -> str:

@@ -5,6 +5,12 @@ LM Studio or a hosted API. Images go as base64 PNG data URLs in a multimodal use
 (a text part, then one ``image_url`` part per image). The API key is read from the environment
 variable ``cfg.api_key_env`` (local servers need none; a placeholder is sent).
 
+In spec mode (``vlm.answer=spec``) the answer is constrained where the server supports it
+(``vlm.response_format``): ``json_schema`` sends OpenAI's structured-output format (OpenAI,
+vLLM, recent llama.cpp), ``json_object`` sends ``{"type": "json_object", "schema": ...}``
+(llama-cpp-python's server turns the schema into a grammar; Ollama), ``none`` relies on the
+prompt. The schema is sent with its ``$ref``s inlined (some grammar converters lack them).
+
 Timeouts, connection errors, 429 and 5xx answers are retried ``cfg.max_retries`` times with
 exponential backoff from ``cfg.backoff_s``; then ``VLMRequestError``. Authentication, unknown
 model and other 4xx answers raise ``VLMConfigError`` at once: they need a config change.
@@ -93,13 +99,18 @@ class OpenAIVLM(VLMClient):
         retryable = (openai.APITimeoutError, openai.APIConnectionError, openai.RateLimitError,
                      openai.InternalServerError)
         payload = to_openai_messages(query.messages)
+        extra: dict[str, Any] = {}
+        if query.response_schema is not None and self.cfg.response_format != "none":
+            extra["response_format"] = response_format(self.cfg.response_format, *query.response_schema)
+        if query.timeout_s is not None:
+            extra["timeout"] = query.timeout_s
         attempts = self.cfg.max_retries + 1
         last: Exception | None = None
         for attempt in range(1, attempts + 1):
             try:
                 resp = self._client.chat.completions.create(
                     model=self.model, messages=payload, temperature=self.cfg.temperature,
-                    max_tokens=self.cfg.max_tokens,
+                    max_tokens=self.cfg.max_tokens, **extra,
                 )
             except retryable as e:
                 last = e
@@ -126,6 +137,32 @@ class OpenAIVLM(VLMClient):
             f"last error: {_describe(last)}. Is the server running (e.g. `ollama serve`) and "
             "vlm.base_url right? Raise vlm.timeout_s for slow models."
         ) from last
+
+
+def inline_refs(schema: dict[str, Any]) -> dict[str, Any]:
+    """``schema`` with every local ``{"$ref": "#/$defs/x"}`` replaced by its definition, and
+    without ``$defs``, ``$schema`` and ``$id`` (no recursion in the project's schemas)."""
+    defs = schema.get("$defs", {})
+
+    def walk(node: Any) -> Any:
+        if isinstance(node, dict):
+            ref = node.get("$ref")
+            if isinstance(ref, str) and ref.startswith("#/$defs/"):
+                return walk(defs[ref.split("/")[-1]])
+            return {k: walk(v) for k, v in node.items() if k not in ("$defs", "$schema", "$id")}
+        if isinstance(node, list):
+            return [walk(v) for v in node]
+        return node
+
+    return walk(schema)
+
+
+def response_format(kind: str, name: str, schema: dict[str, Any]) -> dict[str, Any]:
+    """The ``response_format`` request field for ``vlm.response_format`` ``kind``."""
+    flat = inline_refs(schema)
+    if kind == "json_object":
+        return {"type": "json_object", "schema": flat}
+    return {"type": "json_schema", "json_schema": {"name": name, "schema": flat, "strict": False}}
 
 
 def _reply_text(resp: Any) -> str:

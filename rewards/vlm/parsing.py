@@ -110,8 +110,38 @@ _DECISION_LINE = re.compile(r"^[\s>*`#-]*(?:decision|action)\**\s*[:=]?\s*\**\s*
 _EVIDENCE_LINE = re.compile(r"^[\s>*`#-]*evidence\**\s*[:=]?\s*\**\s*(.+)$", re.I | re.M)
 
 
+def _json_stage_text(text: str) -> str:
+    """A JSON stage decision (``{"stage": 2, "guidance": "yes", ...}``) as the four text lines;
+    any other text unchanged."""
+    import json
+
+    body = text.strip()
+    if body.startswith("```"):
+        body = body.strip("`").removeprefix("json").strip()
+    if not body.startswith("{"):
+        return text
+    try:
+        obj = json.loads(body)
+    except json.JSONDecodeError:
+        return text
+    if not isinstance(obj, dict) or "stage" not in obj:
+        return text
+    guidance = obj.get("guidance")
+    if isinstance(guidance, bool):
+        guidance = "yes" if guidance else "no"
+    lines = [f"stage {obj['stage']}"]
+    if guidance is not None:
+        lines.append(f"guidance: {guidance}")
+    if obj.get("decision"):
+        lines.append(f"decision: {obj['decision']}")
+    if obj.get("evidence"):
+        lines.append(f"evidence: {' '.join(str(obj['evidence']).split())}")
+    return "\n".join(lines)
+
+
 def parse_stage_decision(reply: str, current_stage: int, num_stages: int, trigger: str) -> StageDecision:
-    """Read ``stage N`` / ``guidance: yes|no`` / optional ``decision: ...`` / ``evidence: ...``.
+    """Read ``stage N`` / ``guidance: yes|no`` / optional ``decision: ...`` / ``evidence: ...``
+    (or the same keys as one JSON object).
 
     ``stage 0`` means every stage is done: the decision keeps the last stage with guidance off
     and ``done=True``. The action follows from the stage number (later: advance, earlier:
@@ -119,7 +149,7 @@ def parse_stage_decision(reply: str, current_stage: int, num_stages: int, trigge
     reinforce after a ``reward_low`` trigger and maintain otherwise. Raises
     ``StageReplyUnreadable`` with what was wrong.
     """
-    text = (reply or "").replace("\r\n", "\n")
+    text = _json_stage_text((reply or "").replace("\r\n", "\n"))
     stage_m = _STAGE_LINE.search(text)
     guide_m = _GUIDANCE_LINE.search(text)
     if stage_m is None:

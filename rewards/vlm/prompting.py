@@ -8,12 +8,16 @@ a placeholder without a value (or a value without a placeholder) is an error.
 from __future__ import annotations
 
 import functools
+import importlib
 import re
+from importlib import resources
+from pathlib import Path
 
 from rewards.vlm.schema import RewardRequest, StageRequest
-from vls.resources import prompt_path
 
 REWARD_TEMPLATE = "reward_generation.txt"
+SPEC_TEMPLATE = "reward_spec.txt"
+SPEC_REPAIR_TEMPLATE = "spec_repair.txt"
 STAGE_TEMPLATE = "stage_switch.txt"
 REPAIR_TEMPLATE = "repair.txt"
 STAGE_REPAIR_TEMPLATE = "stage_repair.txt"
@@ -47,10 +51,30 @@ def render_template(template: str, values: dict[str, str], name: str = "template
     return out
 
 
+def prompt_file(name: str) -> Path:
+    """``prompts/<name>``, found through ``importlib.resources`` on the ``prompts`` package
+    (package data; no working directory). ``prompts`` holds no code: it is a namespace package,
+    and under an editable install its ``__path__`` may also hold the finder's placeholder
+    entry, which ``resources.files`` rejects; the first real folder is taken then."""
+    try:
+        root = Path(str(resources.files("prompts")))
+    except (NotADirectoryError, TypeError):
+        module = importlib.import_module("prompts")
+        dirs = [Path(p) for p in module.__path__ if Path(p).is_dir()]
+        if not dirs:
+            raise FileNotFoundError("the prompts package has no folder; reinstall vls") from None
+        root = dirs[0]
+    path = root / name
+    if not path.is_file():
+        choices = sorted(p.name for p in root.iterdir()) if root.is_dir() else []
+        raise FileNotFoundError(f"prompt template {name!r} not found in {root}; choose from {choices}")
+    return path
+
+
 @functools.lru_cache(maxsize=32)
 def load_template(name: str) -> str:
     """Text of ``prompts/<name>`` (package data)."""
-    return prompt_path(name).read_text()
+    return prompt_file(name).read_text()
 
 
 def task_patterns(names: list[str] | tuple[str, ...]) -> str:
@@ -102,6 +126,30 @@ def render_reward_prompt(request: RewardRequest, patterns: list[str] | tuple[str
         "image_note": image_note,
     }
     return render_template(load_template(REWARD_TEMPLATE), values, REWARD_TEMPLATE)
+
+
+def render_spec_prompt(request: RewardRequest, with_image: bool = True) -> str:
+    """The reward-spec prompt (``vlm.answer=spec``) for ``request``."""
+    has_image = with_image and request.annotated_image is not None
+    image_note = (
+        "The annotated image of the scene follows; each keypoint is drawn with its index."
+        if has_image else
+        "No image is attached: use the object list and positions above."
+    )
+    values = {
+        "instruction": _one_line(request.instruction),
+        "keypoint_object_map": keypoint_object_map(request.labels),
+        "keypoint_positions": keypoint_positions(request.keypoints, request.labels),
+        "object_centres": object_centres(request.centres),
+        "image_note": image_note,
+    }
+    return render_template(load_template(SPEC_TEMPLATE), values, SPEC_TEMPLATE)
+
+
+def render_spec_repair(reason: str, message: str, tries_left: int) -> str:
+    """Follow-up message telling the model why its spec could not be used."""
+    values = {"reason": reason, "message": short_message(message), "tries_left": str(tries_left)}
+    return render_template(load_template(SPEC_REPAIR_TEMPLATE), values, SPEC_REPAIR_TEMPLATE)
 
 
 def trigger_text(request: StageRequest) -> str:
