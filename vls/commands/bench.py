@@ -1,4 +1,8 @@
-"""``vls bench latency``: steered vs unsteered chunk time, side by side, with a profile."""
+"""``vls bench {latency,perception,sim,base,sandbox}``: every benchmark of the project.
+
+``latency`` (steered vs unsteered chunk time, side by side, with a profile) lives here; the
+others are ``vls/commands/bench_<name>.py``, each with ``HELP``, ``add_arguments`` and ``run``.
+"""
 
 from __future__ import annotations
 
@@ -18,8 +22,21 @@ from vls.cli import add_common
 
 logger = logging.getLogger(__name__)
 
-HELP = "benchmark steered vs unsteered action-chunk latency"
+HELP = "benchmarks: latency (steered vs unsteered chunk), perception, sim, base, sandbox"
 DESCRIPTION = """\
+  vls bench latency      steered vs unsteered chunk time, side by side (latency.json)
+  vls bench perception   perception accuracy and latency over seeded scenes (benchmark.json)
+  vls bench sim          physics steps/s and render ms of the world (sim_bench.json)
+  vls bench base         the frozen base policies alone: valid / named success (base_eval.json)
+  vls bench sandbox      reward-sandbox validation and replay timings (sandbox_bench.json)
+
+`vls bench NAME --help` explains each.
+"""
+
+OTHERS = {"perception": "bench_perception", "sim": "bench_sim", "base": "bench_base",
+          "sandbox": "bench_sandbox"}
+
+LATENCY_DESCRIPTION = """\
 Time one action chunk from the frozen base policy alone (B particles, plain sampler) and with
 steering (the --method, default vls-no-mcmc: gradient guidance + RBF + FK, one update per step),
 interleaved in one run at the same B, horizon and step count, and report medians and their
@@ -77,7 +94,26 @@ class BenchConfig:
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("what", choices=["latency"], help="what to benchmark")
+    import importlib
+
+    sub = parser.add_subparsers(dest="what", metavar="WHAT", required=True)
+    latency = sub.add_parser("latency", help="steered vs unsteered chunk latency",
+                             description=LATENCY_DESCRIPTION,
+                             formatter_class=argparse.RawDescriptionHelpFormatter)
+    _latency_arguments(latency)
+    for name, module in OTHERS.items():
+        mod = importlib.import_module(f"vls.commands.{module}")
+        p = sub.add_parser(name, help=mod.HELP, description=mod.__doc__,
+                           formatter_class=argparse.RawDescriptionHelpFormatter)
+        mod.add_arguments(p)
+        p.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+        p.add_argument("--out", default=f"outputs/bench_{name}", metavar="DIR",
+                       help=f"output folder (default outputs/bench_{name})")
+        p.add_argument("-v", "--verbose", action="store_true", help="debug logging")
+        p.set_defaults(_bench=mod)
+
+
+def _latency_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--policy", choices=["diffusion", "flow"], default="diffusion",
                         help="base policy kind (default diffusion)")
     parser.add_argument("--checkpoint", metavar="NAME|DIR", default=None,
@@ -103,6 +139,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if getattr(args, "_bench", None) is not None:
+        return args._bench.run(args)
+    from vls.commands.checks import check_device
+
+    check_device(args.device)
     import torch
 
     from vls.config import build_config, save_config, to_dict

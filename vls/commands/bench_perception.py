@@ -1,6 +1,7 @@
-"""Accuracy and latency of the perception pipeline over seeded simulator scenes.
+"""``vls bench perception``: accuracy and latency of the perception pipeline over seeded
+simulator scenes.
 
-    python -m perception.benchmark --scenes 100 --out outputs/perception_bench
+    vls bench perception --scenes 100 --out outputs/perception_bench
 
 Scene i uses task ``tasks[i % n_tasks]``, perturbation ``perturbations[(i // n_tasks) %
 n_perturbations]`` and seed ``seed + i``, so 100 scenes cover every task x perturbation pair
@@ -31,10 +32,6 @@ from pathlib import Path
 
 import numpy as np
 
-from perception.errors import PerceptionError
-from perception.pipeline import PerceptionConfig, perceive, render_views
-from perception.segment import SegmentConfig
-
 logger = logging.getLogger(__name__)
 
 RESOLUTIONS = ((320, 240), (640, 480))
@@ -64,6 +61,8 @@ def scene_plan(n: int, tasks: list[str], perturbations: list[str], seed: int) ->
 def run_benchmark(scenes: int, tasks: list[str], perturbations: list[str], segmenters: list[str],
                   seed: int = 0, latency_scenes: int = 20, progress: bool = True) -> dict:
     """Run the benchmark; returns the results dict written to benchmark.json."""
+    from perception.pipeline import PerceptionConfig, perceive, render_views
+    from perception.segment import SegmentConfig
     from sim import make_env
 
     envs: dict[tuple[str, str], object] = {}
@@ -127,6 +126,8 @@ def run_benchmark(scenes: int, tasks: list[str], perturbations: list[str], segme
 
 
 def _safe(fn, frames, cams, cfg, env):
+    from perception.errors import PerceptionError
+
     try:
         return fn(frames, cams, cfg, objects=env.objects, geom_to_object=env.geom_to_object), None
     except PerceptionError as exc:
@@ -202,34 +203,34 @@ def format_table(res: dict) -> str:
     return "\n".join(lines)
 
 
-def main(argv: list[str] | None = None) -> int:
-    from sim import PERTURBATIONS, TASKS
+HELP = "perception accuracy (keypoints within 1 cm, coverage, labels) and latency over seeded scenes"
 
-    parser = argparse.ArgumentParser(prog="python -m perception.benchmark", description=__doc__,
-                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--scenes", type=int, default=100, help="number of seeded scenes (default 100)")
-    parser.add_argument("--tasks", nargs="+", default=None, help=f"tasks (default all: {sorted(TASKS)})")
+    parser.add_argument("--tasks", nargs="+", default=None, help="tasks (default all: vls list tasks)")
     parser.add_argument("--perturbations", nargs="+", default=None,
-                        help=f"perturbations (default all: {sorted(PERTURBATIONS)})")
+                        help="perturbations (default all: vls list perturbations)")
     parser.add_argument("--segmenters", nargs="+", default=["oracle", "classical"])
     parser.add_argument("--latency-scenes", type=int, default=20,
                         help="scenes also timed at 640x480 (default 20)")
-    parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--out", default="outputs/perception_bench")
     parser.add_argument("--no-progress", action="store_true")
-    args = parser.parse_args(argv)
+
+
+def run(args: argparse.Namespace) -> int:
+    from sim import PERTURBATIONS, TASKS
+
     if args.scenes < 1:
-        parser.error("--scenes must be >= 1")
-    logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
+        raise ValueError("--scenes must be >= 1")
     logging.getLogger("perception").setLevel(logging.ERROR)  # misses are counted, not logged
     tasks = args.tasks or sorted(TASKS)
     perts = args.perturbations or sorted(PERTURBATIONS)
     for t in tasks:
         if t not in TASKS:
-            parser.error(f"unknown task {t!r}; choose from {sorted(TASKS)}")
+            raise ValueError(f"unknown task {t!r}; choose from {sorted(TASKS)}")
     for p in perts:
         if p not in PERTURBATIONS:
-            parser.error(f"unknown perturbation {p!r}; choose from {sorted(PERTURBATIONS)}")
+            raise ValueError(f"unknown perturbation {p!r}; choose from {sorted(PERTURBATIONS)}")
     res = run_benchmark(args.scenes, tasks, perts, args.segmenters, args.seed, args.latency_scenes,
                         progress=not args.no_progress)
     out = Path(args.out)
@@ -240,7 +241,3 @@ def main(argv: list[str] | None = None) -> int:
     print(table)
     print(f"-> {out / 'benchmark.json'}")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())

@@ -1,26 +1,29 @@
-"""Speed of the world: physics steps per second and render milliseconds per frame.
+"""``vls bench sim``: speed of the world, physics steps per second and render milliseconds.
 
-``python -m sim.bench [--task T] [--steps N] [--frames N]`` writes one JSON object to stdout:
-``{"physics_steps_per_s", "control_steps_per_s", "render_ms": {"rgb", "depth", "seg", "raycast"},
-"width", "height", "gl"}`` (medians over frames; shadows off, as for perception renders).
+``vls bench sim [--task T] [--steps N] [--frames N]`` prints and writes DIR/sim_bench.json:
+``{"physics_steps_per_s", "control_steps_per_s", "render_ms": {"rgb", "depth", "seg",
+"raycast_depth_seg"}, "width", "height", "gl"}`` (medians over frames; shadows off, as for
+perception renders).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 import time
+from pathlib import Path
 
 import numpy as np
 
-from sim.env import make_env
-from sim.render import RenderBackendError
+HELP = "physics steps per second and render ms per frame of the tabletop world"
 
 
 def benchmark(task: str = "place_cube", perturbation: str = "none", steps: int = 200,
               frames: int = 30, width: int = 320, height: int = 240, seed: int = 0) -> dict:
     """Time ``steps`` control steps (each 50 physics steps) and ``frames`` renders per modality."""
+    from sim import make_env
+    from sim.render import RenderBackendError
+
     env = make_env(task, perturbation=perturbation, seed=seed)
     rng = np.random.default_rng(seed)
     q0 = env.arm_qpos()
@@ -61,19 +64,25 @@ def benchmark(task: str = "place_cube", perturbation: str = "none", steps: int =
     return result
 
 
-def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--task", default="place_cube")
     parser.add_argument("--perturbation", default="none")
-    parser.add_argument("--steps", type=int, default=200)
-    parser.add_argument("--frames", type=int, default=30)
+    parser.add_argument("--steps", type=int, default=200, help="control steps timed (default 200)")
+    parser.add_argument("--frames", type=int, default=30, help="renders per modality (default 30)")
     parser.add_argument("--width", type=int, default=320)
     parser.add_argument("--height", type=int, default=240)
-    args = parser.parse_args(argv)
-    out = benchmark(args.task, args.perturbation, args.steps, args.frames, args.width, args.height)
-    sys.stdout.write(json.dumps(out, indent=2) + "\n")
+
+
+def run(args: argparse.Namespace) -> int:
+    for name in ("steps", "frames", "width", "height"):
+        if getattr(args, name) < 1:
+            raise ValueError(f"--{name} must be >= 1, got {getattr(args, name)}")
+    result = benchmark(args.task, args.perturbation, args.steps, args.frames, args.width, args.height,
+                       seed=args.seed)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    text = json.dumps(result, indent=2)
+    (out / "sim_bench.json").write_text(text + "\n")
+    print(text)
+    print(f"-> {out / 'sim_bench.json'}")
     return 0
-
-
-if __name__ == "__main__":
-    raise SystemExit(main())
