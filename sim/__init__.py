@@ -12,16 +12,33 @@ if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
     os.environ["MUJOCO_GL"] = "egl"
 
 from sim.camera import CameraParams  # noqa: E402
-from sim.env import MAX_OBJECTS, EnvConfig, TabletopEnv, make_env, make_tabletop_world  # noqa: E402
+from sim.env import (  # noqa: E402
+    ACTION_SPACE,
+    MAX_OBJECTS,
+    EnvConfig,
+    TabletopEnv,
+    make_env,
+    make_tabletop_world,
+    tabletop_targets,
+)
 from sim.perturbations import PERTURBATIONS, register_perturbation  # noqa: E402
 from sim.tasks import TASKS, Task, register_task  # noqa: E402
-from sim.world import WORLDS, ActionSpace, World, make_world, register_world, world_for  # noqa: E402
+from sim.world import (  # noqa: E402
+    WORLDS,
+    ActionSpace,
+    World,
+    make_world,
+    register_world,
+    resolve_targets,
+    world_for,
+)
 
 register_world("tabletop", make_tabletop_world, tasks=lambda: sorted(TASKS),
-               perturbations=lambda: sorted(PERTURBATIONS))
+               perturbations=lambda: sorted(PERTURBATIONS), targets=tabletop_targets,
+               action_space=lambda task: ACTION_SPACE)
 
 __all__ = [
     "ActionSpace", "CameraParams", "EnvConfig", "MAX_OBJECTS", "PERTURBATIONS", "TASKS", "Task",
     "TabletopEnv", "WORLDS", "World", "make_env", "make_world", "register_perturbation",
-    "register_task", "register_world", "world_for",
+    "register_task", "register_world", "resolve_targets", "world_for",
 ]

@@ -4,7 +4,9 @@ OpenCV camera frame: x right, y down, z forward (MuJoCo cameras look along their
 so ``R_world_cv = R_world_mj @ diag(1, -1, -1)``). Pixel (u, v) = (column, row) indexes pixel
 centres: a pixel's centre is at integer coordinates, hence ``cx = (W - 1) / 2``,
 ``cy = (H - 1) / 2`` and ``fx = fy = (H / 2) / tan(fovy / 2)`` for MuJoCo's square pixels.
-Depth is z-depth (distance along the optical axis) in metres.
+Depth is z-depth (distance along the optical axis) in metres. Projection and back-projection
+of points live in one place, ``perception.backproject``; this module only describes cameras
+(and the rays the GL-free renderer casts).
 """
 
 from __future__ import annotations
@@ -38,24 +40,6 @@ class CameraParams:
         """Camera centre in the world (3,)."""
         return self.T_world_cam[:3, 3].copy()
 
-    def project(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """World points (N, 3) -> pixels (N, 2) [u, v] float and z-depths (N,) in metres."""
-        points = np.asarray(points, dtype=float).reshape(-1, 3)
-        R, t = self.T_world_cam[:3, :3], self.T_world_cam[:3, 3]
-        cam = (points - t) @ R
-        z = cam[:, 2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            uv = (cam[:, :2] / z[:, None]) * np.diag(self.K)[:2] + self.K[:2, 2]
-        return uv, z
-
-    def backproject(self, uv: np.ndarray, depth: np.ndarray) -> np.ndarray:
-        """Pixels (N, 2) [u, v] and z-depths (N,) [m] -> world points (N, 3)."""
-        uv = np.asarray(uv, dtype=float).reshape(-1, 2)
-        depth = np.asarray(depth, dtype=float).reshape(-1)
-        rays = self.rays_cam(uv)
-        cam = rays * depth[:, None]
-        return cam @ self.T_world_cam[:3, :3].T + self.T_world_cam[:3, 3]
-
     def rays_cam(self, uv: np.ndarray) -> np.ndarray:
         """Pixels (N, 2) -> ray directions in the camera frame (N, 3) with z = 1."""
         fx, fy = self.K[0, 0], self.K[1, 1]
@@ -66,11 +50,6 @@ class CameraParams:
         """All pixel centres (H * W, 2) [u, v], row-major (v slowest)."""
         v, u = np.mgrid[0:self.height, 0:self.width]
         return np.stack([u.ravel(), v.ravel()], axis=1).astype(float)
-
-    def depth_to_points(self, depth: np.ndarray) -> np.ndarray:
-        """Depth image (H, W) [m] -> world points (H, W, 3); 0-depth pixels map to the centre."""
-        pts = self.backproject(self.pixel_grid(), depth.reshape(-1))
-        return pts.reshape(self.height, self.width, 3)
 
 
 def camera_params(model: mujoco.MjModel, data: mujoco.MjData, camera: str | int,

@@ -489,10 +489,18 @@ def make_env(task: str | None = None, perturbation: str | None = None, seed: int
     return TabletopEnv(dataclasses.replace(config or EnvConfig(), **overrides), targets=targets)
 
 
+def tabletop_targets(task: str, instruction: str = "", explicit: dict[str, str] | None = None
+                     ) -> dict[str, str] | None:
+    """Explicit targets (checked against the task's candidates), else the ones the task reads
+    from ``instruction`` (``TaskDef.targets_from_instruction``), else None (its defaults)."""
+    tdef = get_task(task)
+    if explicit:
+        return tdef.resolve_targets(dict(explicit))
+    return tdef.targets_from_instruction(instruction) if instruction else None
+
+
 def make_tabletop_world(task: str, perturbation: str, seed: int, *, instruction: str = "",
                         targets: dict[str, str] | None = None, config: EnvConfig | None = None) -> TabletopEnv:
-    """The ``sim.world`` factory of the tabletop: explicit ``targets`` win, else the ones the
-    task reads from ``instruction`` (``TaskDef.targets_from_instruction``), else its defaults."""
-    if not targets and instruction:
-        targets = get_task(task).targets_from_instruction(instruction)
-    return make_env(task, perturbation, seed, targets=targets or None, config=config)
+    """The ``sim.world`` factory of the tabletop (targets as ``tabletop_targets`` reads them)."""
+    return make_env(task, perturbation, seed, targets=tabletop_targets(task, instruction, targets),
+                    config=config)

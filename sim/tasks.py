@@ -20,10 +20,9 @@ data teaches whatever the instruction.
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, ClassVar
-
-import re
 
 import numpy as np
 

@@ -123,27 +123,38 @@ class World(Protocol):
 WorldFactory = Callable[..., World]
 
 
+TargetResolver = Callable[[str, str, "dict[str, str] | None"], "dict[str, str] | None"]
+
+
 @dataclass(frozen=True)
 class WorldEntry:
-    """A registered world: its name, a factory and the task names it serves."""
+    """A registered world: its name, a factory, the task and perturbation names it serves, and
+    how its tasks read an instruction's targets without building a scene."""
 
     name: str
     factory: WorldFactory
     tasks: Callable[[], list[str]]
     perturbations: Callable[[], list[str]]
+    targets: TargetResolver
+    action_space: Callable[[str], ActionSpace]
 
 
 WORLDS: dict[str, WorldEntry] = {}
 
 
 def register_world(name: str, factory: WorldFactory, *, tasks: Callable[[], list[str]],
-                   perturbations: Callable[[], list[str]]) -> None:
+                   perturbations: Callable[[], list[str]], targets: TargetResolver,
+                   action_space: Callable[[str], ActionSpace]) -> None:
     """Add a world. ``factory(task, perturbation, seed, *, instruction, targets, **options)``
     returns a reset ``World``; ``tasks()`` / ``perturbations()`` list the names it accepts
-    (called lazily, so a world whose package is not installed costs nothing until asked)."""
+    (called lazily, so a world whose package is not installed costs nothing until asked);
+    ``targets(task, instruction, explicit)`` returns the roles -> objects the episode will be
+    judged against (None: the task's defaults), raising ValueError for an instruction the task
+    cannot read; ``action_space(task)`` the actions its worlds take (known without a scene, so an
+    offline replay builds the same action adapter)."""
     if name in WORLDS:
         raise ValueError(f"world {name!r} is registered twice")
-    WORLDS[name] = WorldEntry(name, factory, tasks, perturbations)
+    WORLDS[name] = WorldEntry(name, factory, tasks, perturbations, targets, action_space)
 
 
 def world_for(task: str) -> WorldEntry:
@@ -158,6 +169,13 @@ def world_for(task: str) -> WorldEntry:
             return entry
         known.extend(names)
     raise ValueError(f"unknown task {task!r}; choose from {sorted(known)}")
+
+
+def resolve_targets(task: str, instruction: str = "", explicit: dict[str, str] | None = None
+                    ) -> dict[str, str] | None:
+    """What ``task``'s world will judge an episode against: ``explicit`` targets, else the ones
+    its task reads from ``instruction``, else None (the task's defaults)."""
+    return world_for(task).targets(task, instruction, explicit)
 
 
 def make_world(task: str, perturbation: str = "none", seed: int = 0, *, instruction: str = "",

@@ -6,9 +6,9 @@
    keypoints);
 2. reward generation through the ``replay`` VLM backend answering from the recorded transcript,
    so the same program source passes the sandbox again;
-3. for every chunk, the sampler on the recorded observation with the recorded per-chunk seed,
-   at the stage and λ the re-run controller chooses (fed the recomputed chunk rewards, the
-   recorded gripper state and the recorded stage-query images).
+3. for every chunk, the same ``vls.agent.SteeredAgent`` that ``vls run`` drives, fed the
+   recorded observation and per-chunk seed; its controller is fed the recomputed chunk rewards,
+   the recorded gripper state, the recorded stage-query images and the recorded later looks.
 
 Exact replay reports whether every chunk, stage and λ came out bit-identical (it does on CPU
 with the same thread count). With overrides (``--set steering.lambda_max=10``,
@@ -29,13 +29,14 @@ from typing import Any
 
 import numpy as np
 
+from vls.agent import Look, SteeredAgent, uses_rewards
 from vls.recording import Recording, RecordingError, read_recording
 
 logger = logging.getLogger(__name__)
 
 
 def _config(rec: Recording, overrides: list[str], config_file: str | Path | None = None):
-    from vls.runner import build_run_config
+    from vls.run_config import build_run_config
 
     try:
         base = rec.meta["config"]
@@ -44,20 +45,14 @@ def _config(rec: Recording, overrides: list[str], config_file: str | Path | None
     return build_run_config(config_file, overrides, base=base)
 
 
-def _perceive(rec: Recording, cfg, index: int = 0):
-    """Perception re-run on the frames of the recording's perception call ``index``:
-    (keypoints, that call's record); whether they equal the recorded keypoints is checked by
-    the caller."""
-    from perception.pipeline import perceive
-
+def _look(rec: Recording, index: int) -> tuple[Look, dict]:
+    """The recording's perception call ``index`` as a ``Look``, and its record."""
     if len(rec.perception) <= index:
-        raise RecordingError(f"recording {rec.path} holds no perception frames")
+        raise RecordingError(f"recording {rec.path} holds no perception frames (call {index})")
     p = rec.perception[index]
     cams = {n: SimpleNamespace(K=np.asarray(c["K"]), T_world_cam=np.asarray(c["T_world_cam"]))
             for n, c in p["camera"].items()}
-    g2o = {int(k): v for k, v in p["keypoints"]["geom_to_object"].items()}
-    kp = perceive(p["frames"], cams, cfg.perception, objects=rec.meta["objects"], geom_to_object=g2o)
-    return kp, p
+    return Look(p["frames"], cams), p
 
 
 def _same_keypoints(kp, recorded: dict) -> bool:
@@ -83,18 +78,9 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
     """
     import torch
 
-    from perception.annotate import annotate
-    from rewards.vlm import RewardGenerationFailed, RewardRequest, Transcript, VLMConfig, make_vlm
-    from vls.controller import StageController
-    from vls.runner import (
-        Parts,
-        followed_keypoints,
-        grasp_hold_for,
-        sample_chunk,
-        selected_trajectory,
-        stage_request,
-        uses_rewards,
-    )
+    from rewards.vlm import Transcript, VLMConfig, make_vlm
+    from sim import world_for
+    from vls.policies import load_policy
     from vls.steering import resolve_method
 
     overrides = list(overrides or [])
@@ -106,93 +92,68 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
     torch.set_num_threads(int(meta.get("threads", cfg.threads)))
     what_if = bool(overrides) or config_file is not None
 
-    from vls.policies import load_policy
-    from vls.policies.adapters import JointToEETrajectory
+    steer_cfg, _ = resolve_method(cfg.method, cfg.steering, cfg.controller)
+    want_program = uses_rewards(steer_cfg) or bool(rec["programs"])  # what-if base still scores chunks
+    vlm = make_vlm(VLMConfig(backend="replay", max_repairs=cfg.vlm.max_repairs, send_images=cfg.vlm.send_images,
+                             patterns=list(cfg.vlm.patterns)),
+                   transcript=Transcript.from_dicts(list(rec["vlm"]), source=str(rec.path)))
+    policy = load_policy(cfg.checkpoint, cfg.device)
+    agent = SteeredAgent(cfg, policy, vlm, world_for(meta["task"]).action_space(meta["task"]),
+                         device=cfg.device, want_program=want_program)
 
-    parts = Parts(policy=load_policy(cfg.checkpoint, cfg.device), adapter=JointToEETrajectory(cfg.device),
-                  vlm=None, device=cfg.device)
-    policy, adapter = parts.policy, parts.adapter
+    # the stage-query images and the later looks, in the order the run asked for them
+    images = iter([np.asarray(e["image"]) for e in rec["stage_events"] if "image" in e])
+    later = iter(range(1, len(rec.perception)))
+    later_looks: list[dict] = []
 
-    # 1. perception from the recorded frames
-    kp, p0 = _perceive(rec, cfg)
-    perception_identical = _same_keypoints(kp, p0["keypoints"])
-    annotated = annotate(p0["frames"][kp.camera]["rgb"], kp.pixels, masks=kp.masks)
-    kp_t = torch.as_tensor(np.asarray(kp.xyz), dtype=torch.float32, device=cfg.device)
-    centres = dict(kp.centres)  # as the runner: each object's latest centre estimate
-
-    # 2. reward programs, the VLM answering from the recording
-    steer_cfg, ctrl_cfg = resolve_method(cfg.method, cfg.steering, cfg.controller)
-    base_cfg, _ = resolve_method("base", cfg.steering, cfg.controller)
-    instruction = meta["instruction"]
-    program, stage_names, source = None, [], None
-    vlm = None
-    needs = uses_rewards(steer_cfg) or bool(rec["programs"])  # what-if base still scores chunks
-    if needs:
-        vlm = make_vlm(VLMConfig(backend="replay", max_repairs=cfg.vlm.max_repairs,
-                                 send_images=cfg.vlm.send_images, patterns=list(cfg.vlm.patterns)),
-                       transcript=Transcript.from_dicts(list(rec["vlm"]), source=str(rec.path)))
-        try:
-            resp = vlm.generate_rewards(RewardRequest(instruction, kp.xyz, kp.labels, annotated,
-                                                      horizon=int(meta["horizon"]), centres=kp.centres))
-            program, stage_names, source = resp.program, list(resp.stages), resp.source
-        except RewardGenerationFailed as exc:
-            logger.info("reward generation fails in replay as well: %s", exc)
-    recorded_source = rec["programs"][0]["source"] if rec["programs"] else None
-    program_identical = source == recorded_source
-    steered = program is not None and uses_rewards(steer_cfg)
-
-    # 3. controller with stage queries answered from the recording
-    events = [e for e in rec["stage_events"] if "image" in e]
-    images = iter([np.asarray(e["image"]) for e in events])
-
-    def ask(q):
+    def stage_image() -> np.ndarray:
         image = next(images, None)
         if image is None:
             raise RuntimeError("no recorded stage-query image left (what-if replay asked more often)")
-        return vlm.stage_query(stage_request(instruction, stage_names, q, kp.labels, annotated, image))
+        return image
 
-    controller = (StageController(ctrl_cfg, program.num_stages, lambda_max=steer_cfg.lambda_max, stage_query=ask)
-                  if steered else None)
+    def look_again() -> Look:
+        index = next(later, None)
+        if index is None:
+            raise RecordingError("no recorded look left (what-if replay looked again more often)")
+        look, p = _look(rec, index)
+        later_looks.append(p)
+        return look
+
+    first, p0 = _look(rec, 0)
+    g2o = {int(k): v for k, v in p0["keypoints"]["geom_to_object"].items()}
+    start = agent.start(meta["instruction"], first, rec.meta["objects"], g2o, stage_image=stage_image,
+                        look_again=look_again)
+    perception_identical = _same_keypoints(start.keypoints, p0["keypoints"])
+    recorded_source = rec["programs"][0]["source"] if rec["programs"] else None
+    program_identical = start.source == recorded_source
+    program = agent.program
 
     per_chunk: list[dict[str, Any]] = []
     max_diff, controller_identical = 0.0, True
-    later_perception = {int(p_rec["step"]): i for i, p_rec in enumerate(rec.perception) if i > 0}
     for c in rec.chunks:
-        if int(c["step"]) in later_perception:  # the run perceived again before this chunk
-            kp_new, p_rec = _perceive(rec, cfg, later_perception[int(c["step"])])
-            perception_identical &= _same_keypoints(kp_new, p_rec["keypoints"])
-            centres.update(kp_new.centres)
-            kp_t = followed_keypoints(kp, centres, cfg.device)
-        stage = controller.stage if controller else 0
-        lam = controller.lam if controller else 0.0
-        score_stage = stage or (program.num_stages if steered else 0)
         obs = {k: np.asarray(v) for k, v in c["obs"].items()}
-        hold, hold_goal = grasp_hold_for(steer_cfg, controller)
-        res, ms = sample_chunk(policy, adapter, program if steered else None, kp_t, obs, score_stage, lam,
-                               steer_cfg if steered else base_cfg, int(c["seed"]), cfg.device, hold, hold_goal)
-        chunk = res.chunk.detach().cpu().numpy().astype(np.float64)
+        d = agent.act(obs, int(c["index"]), int(c["seed"]))
         recorded = np.asarray(c["chunk"], np.float64)
-        diff = _max_abs(chunk, recorded)
+        diff = _max_abs(d.chunk, recorded)
         max_diff = max(max_diff, diff)
-        same_ctrl = (stage == int(c["stage"]) and float(lam) == float(c["lam"])
-                     and hold == float(c.get("grasp_hold", 0.0))
-                     and (hold == 0.0 or hold_goal == c.get("grasp_goal", "closed")))
-        controller_identical &= same_ctrl
+        controller_identical &= (d.stage == int(c["stage"]) and d.lam == float(c["lam"])
+                                 and d.hold == float(c.get("grasp_hold", 0.0))
+                                 and (d.hold == 0.0 or d.hold_goal == c.get("grasp_goal", "closed")))
         row = {"index": int(c["index"]), "step": int(c["step"]), "max_abs_action_diff": diff,
-               "stage": stage, "recorded_stage": int(c["stage"]), "lam": float(lam),
-               "recorded_lam": float(c["lam"]), "ms": ms}
+               "stage": d.stage, "recorded_stage": int(c["stage"]), "lam": d.lam,
+               "recorded_lam": float(c["lam"]), "ms": d.ms}
         if program is not None:  # both chunks under the recorded stage's program
             s_rec = int(c["score_stage"]) or program.num_stages
             with torch.no_grad():
-                both = torch.as_tensor(np.stack([recorded, chunk]), dtype=torch.float32, device=cfg.device)
-                traj = adapter(both)
-                r = program.reward(s_rec, kp_t, traj).detach().cpu().numpy()
-            row.update(recorded_reward=float(r[0]), new_reward=float(r[1]),
-                       ee_diff_m=float(np.max(np.linalg.norm(
-                           np.asarray(c["selected_traj"]) - selected_trajectory(res, adapter), axis=-1))))
+                both = torch.as_tensor(np.stack([recorded, d.chunk]), dtype=torch.float32, device=cfg.device)
+                r = program.reward(s_rec, agent.kp_t, agent.adapter(both)).detach().cpu().numpy()
+            row.update(recorded_reward=float(r[0]), new_reward=float(r[1]), ee_diff_m=float(np.max(
+                np.linalg.norm(np.asarray(c["selected_traj"]) - d.traj, axis=-1))))
         per_chunk.append(row)
-        if controller:
-            controller.observe(res.reward, gripper=float(c["gripper_after"]))
+        seen = agent.observe(d, float(c["gripper_after"]))
+        if seen.keypoints is not None:
+            perception_identical &= _same_keypoints(seen.keypoints, later_looks[-1]["keypoints"])
 
     identical = (max_diff == 0.0 and controller_identical and perception_identical and program_identical
                  and len(per_chunk) == len(rec.chunks))

@@ -14,26 +14,13 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from perception.backproject import project
+
 logger = logging.getLogger(__name__)
 
 KEYPOINT_COLOR = (255, 255, 255)
 TRAJ_COLOR = (255, 140, 0)  # RGB orange: the chunk being executed
 TEXT_COLOR = (255, 255, 255)
-
-
-def project_points(xyz: np.ndarray, K: np.ndarray, T_world_cam: np.ndarray) -> np.ndarray:
-    """World points ``(N, 3)`` -> pixels ``(N, 2)`` (u, v) float; NaN behind the camera.
-
-    OpenCV camera convention (x right, y down, z forward); ``T_world_cam`` maps camera to world.
-    """
-    xyz = np.asarray(xyz, dtype=np.float64).reshape(-1, 3)
-    R, t = T_world_cam[:3, :3], T_world_cam[:3, 3]
-    cam = (xyz - t) @ R
-    z = cam[:, 2:3]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        uv = cam[:, :2] / z * np.array([K[0, 0], K[1, 1]]) + K[:2, 2]
-    uv[(z[:, 0] <= 1e-6)] = np.nan
-    return uv
 
 
 def draw_overlay(
@@ -63,13 +50,13 @@ def draw_overlay(
                                                           int(round((p[1] + 0.5) * scale - 0.5))) for p in uv]
 
     if trajectory is not None and len(trajectory):
-        pts = [p for p in px(project_points(trajectory, K, T_world_cam)) if p is not None]
+        pts = [p for p in px(project(trajectory, K, T_world_cam)) if p is not None]
         if len(pts) > 1:
             cv2.polylines(img, [np.array(pts, np.int32)], False, TRAJ_COLOR, 2, cv2.LINE_AA)
         for p in pts:
             cv2.circle(img, p, 2 * scale // 2 + 1, TRAJ_COLOR, -1, cv2.LINE_AA)
     if keypoints is not None and len(keypoints):
-        for i, p in enumerate(px(project_points(keypoints, K, T_world_cam))):
+        for i, p in enumerate(px(project(keypoints, K, T_world_cam))):
             if p is None:
                 continue
             cv2.circle(img, p, 3 * scale, KEYPOINT_COLOR, 1, cv2.LINE_AA)

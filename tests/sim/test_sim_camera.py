@@ -4,6 +4,8 @@ import mujoco
 import numpy as np
 import pytest
 
+from perception.backproject import _lift as lift
+from perception.backproject import project
 from sim import make_env
 from sim import render as render_mod
 from sim.render import RenderBackendError, SceneRenderer, render_raycast
@@ -24,8 +26,8 @@ def env():
 def test_project_backproject_round_trip_is_exact(env):
     cam = env.camera("front", 320, 240)
     pts = np.random.default_rng(0).uniform([0.3, -0.3, 0.0], [0.7, 0.3, 0.2], size=(50, 3))
-    uv, z = cam.project(pts)
-    np.testing.assert_allclose(cam.backproject(uv, z), pts, atol=1e-12)
+    uv, z = project(pts, cam.K, cam.T_world_cam, return_depth=True)
+    np.testing.assert_allclose(lift(uv[:, 0], uv[:, 1], z, cam.K, cam.T_world_cam), pts, atol=1e-12)
     assert np.allclose(cam.T_world_cam[:3, :3] @ cam.T_world_cam[:3, :3].T, np.eye(3))
     # OpenCV: the optical axis (+z) points from the camera towards the workspace
     assert (cam.T_world_cam[:3, 2] @ (np.array([0.5, 0, 0]) - cam.position)) > 0
@@ -39,10 +41,10 @@ def test_rendered_depth_backprojects_onto_true_surfaces(env, camera):
     cam = env.camera(camera, 320, 240)
     depth, seg = out["depth"], out["seg"]
     uv = cam.pixel_grid()
-    pts = cam.backproject(uv, depth.ravel()).reshape(240, 320, 3)
+    pts = lift(uv[:, 0], uv[:, 1], depth.ravel(), cam.K, cam.T_world_cam).reshape(240, 320, 3)
     # pixel -> world -> pixel is the identity on every pixel that saw something
     hit = seg >= 0
-    uv_back, _ = cam.project(pts[hit])
+    uv_back = project(pts[hit], cam.K, cam.T_world_cam)
     np.testing.assert_allclose(uv_back, uv.reshape(240, 320, 2)[hit], atol=1e-6)
     # the table is the plane z = 0; cube tops are at z = 0.04
     table = np.array([env.geom_to_object.get(int(g)) == "table" for g in seg.ravel()]).reshape(seg.shape)
@@ -67,7 +69,7 @@ def test_segmentation_sees_each_visible_object_where_it_projects(env):
     seg = env.render("front", 320, 240, modalities=("seg",))["seg"]
     for name in env.objects:
         top = env.object_position(name) + [0, 0, env.object_mesh(name).extents[2] / 2 - 1e-3]
-        (u, v), = np.rint(cam.project(top[None])[0]).astype(int)
+        (u, v), = np.rint(project(top[None], cam.K, cam.T_world_cam)).astype(int)
         assert env.geom_to_object[int(seg[v, u])] in (name, "robot"), name
 
 

@@ -68,3 +68,14 @@ def test_unknown_task_and_perturbation_name_the_choices():
         world_for("touch_sphere")
     with pytest.raises(ValueError, match="perturbation"):
         make_world(sorted(TASKS)[0], "earthquake", seed=0)
+
+
+def test_tasks_judge_complete_behaviors_and_name_the_chosen_target():
+    touch, place = get_task("touch_cube"), get_task("place_cube")
+    assert touch.behavior_complete({"touched": "blue cube"})
+    assert not touch.behavior_complete({"touched": None})
+    assert place.behavior_complete({"grasped": "red cube", "placed_on": "blue plate"})
+    assert not place.behavior_complete({"grasped": "red cube", "placed_on": None})
+    assert place.chosen_target({"grasped": "red cube", "placed_on": "blue plate"}) == "red cube -> blue plate"
+    assert place.chosen_target({"grasped": "red cube", "placed_on": None}) == "red cube -> (none)"
+    assert touch.chosen_target({"touched": None}) is None

@@ -52,7 +52,7 @@ def test_job_fingerprint_follows_the_resolved_config_and_the_weights(suite_file,
     import shutil
 
     from vls.evaluation import load_suite, make_jobs
-    from vls.runner import job_fingerprint
+    from vls.evaluation.run_job import job_fingerprint
 
     job, other_seed = make_jobs(load_suite(suite_file))[:2]
     assert other_seed.seed != job.seed

@@ -17,7 +17,8 @@ def run_dir(tmp_path_factory):
     import torch
 
     from vls.policies import PolicyConfig, make_policy, save_checkpoint
-    from vls.runner import build_run_config, run_episodes
+    from vls.run_config import build_run_config
+    from vls.runner import run_episodes
 
     torch.manual_seed(1)
     root = tmp_path_factory.mktemp("replay")

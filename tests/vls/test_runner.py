@@ -8,8 +8,10 @@ import json
 import numpy as np
 import pytest
 
+from sim import resolve_targets
 from vls.config import to_dict
-from vls.runner import build_run_config, chunk_seed, limit_joint_step, run_episodes, targets_for
+from vls.run_config import build_run_config, chunk_seed
+from vls.runner import format_summary, run_episodes
 
 
 @pytest.fixture(scope="module")
@@ -49,13 +51,15 @@ def test_config_layers_and_presets(tmp_path):
 
 
 def test_instruction_sets_the_judged_targets():
-    assert targets_for("touch_cube", "tap the blue block") == {"cube": "blue cube"}
-    assert targets_for("place_cube", "put the green cube onto the blue plate") == {
+    assert resolve_targets("touch_cube", "tap the blue block") == {"cube": "blue cube"}
+    assert resolve_targets("place_cube", "put the green cube onto the blue plate") == {
         "cube": "green cube", "plate": "blue plate"}
-    assert targets_for("touch_cube", "") is None
-    assert targets_for("touch_cube", "anything", {"cube": "red cube"}) == {"cube": "red cube"}
-    with pytest.raises(ValueError, match="does not name a target"):
-        targets_for("touch_cube", "touch the purple sphere")
+    assert resolve_targets("touch_cube", "") is None
+    assert resolve_targets("touch_cube", "anything", {"cube": "red cube"}) == {"cube": "red cube"}
+    with pytest.raises(ValueError, match="names no object"):
+        build_run_config(None, ["instruction=touch the purple sphere"])
+    # the world reads words the mock VLM does not: the run is accepted, its judge is the world's
+    assert build_run_config(None, ["instruction=press the crimson block", "vlm.backend=openai"]).instruction
 
 
 def test_chunk_seeds_are_fixed_and_distinct():
@@ -64,12 +68,7 @@ def test_chunk_seeds_are_fixed_and_distinct():
     assert chunk_seed(3, 4) == chunk_seed(3, 4)
 
 
-def test_joint_step_limit_bounds_each_joint_and_keeps_the_gripper():
-    previous = np.zeros(7)
-    action = np.array([0.5, -0.5, 0.05, -0.05, 0.0, 0.2, -0.3, 0.7])
-    limited = limit_joint_step(action, previous, 0.1)
-    np.testing.assert_allclose(limited, [0.1, -0.1, 0.05, -0.05, 0.0, 0.1, -0.1, 0.7])
-    assert limit_joint_step(action, previous, 0.0) is action
+def test_joint_step_limit_is_validated():
     with pytest.raises(ValueError, match="max_joint_step"):
         build_run_config(None, ["max_joint_step=-0.1"])
 
@@ -94,7 +93,8 @@ def test_base_episodes_write_every_output_and_replay_exactly(tmp_path, tiny_chec
     summary = run_episodes(cfg, tmp_path, progress=False)
     saved = json.loads((tmp_path / "summary.json").read_text())
     assert saved["n_episodes"] == 2 and saved["method"] == "base"
-    assert set(saved) == {"success_rate", "n_episodes", "method", "episodes", "config"}
+    assert set(saved) == {"success_rate", "n_episodes", "method", "unsteered", "episodes", "config"}
+    assert saved["unsteered"] == 0  # base is never counted as unsteered
     ep = saved["episodes"][0]
     assert {"seed", "success", "steps", "vlm_queries", "stages", "outcome", "chunk_ms_median", "error"} <= set(ep)
     assert ep["seed"] == 5 and ep["error"] is None and ep["vlm_queries"] == 0 and 0 < ep["steps"] <= 16
@@ -137,10 +137,12 @@ def test_object_hidden_by_a_distractor_runs_unsteered_instead_of_crashing(tmp_pa
     cfg = _tiny(tiny_checkpoint, "method=vls", "task=touch_cube", "perturbation=distractor", "seed=1011",
                 "instruction=touch the green cube", "video.enabled=false", "record=false",
                 "perception.cameras=[front]")
-    ep = run_episodes(cfg, tmp_path, progress=False)["episodes"][0]
+    summary = run_episodes(cfg, tmp_path, progress=False)
+    ep = summary["episodes"][0]
     assert ep["error"] is None and not ep["steered"] and ep["steps"] > 0
     assert any("no keypoints for 'green cube'" in n for n in ep["notes"])
     assert any("ran unsteered" in n for n in ep["notes"])
+    assert summary["unsteered"] == 1 and "1/1 episodes ran UNSTEERED" in format_summary(summary)
 
 
 def test_a_retried_grasp_perceives_again_opens_the_gripper_and_replays_exactly(
@@ -150,10 +152,11 @@ def test_a_retried_grasp_perceives_again_opens_the_gripper_and_replays_exactly(
     them. The retry is forced from the third chunk on (a real one needs a grasp that misses,
     which a tiny policy cannot be relied on for)."""
     import vls.video
+    from perception.keypoints import follow_centres
+    from perception.pipeline import perceive
     from vls.controller import StageController
     from vls.recording import read_recording
-    from vls.replay import _config, _perceive, replay_episode
-    from vls.runner import followed_keypoints
+    from vls.replay import _look, replay_episode
 
     monkeypatch.setattr(StageController, "reopen", property(lambda self: self._chunks >= 2))
     drawn = []  # the keypoints drawn on each video frame
@@ -168,9 +171,13 @@ def test_a_retried_grasp_perceives_again_opens_the_gripper_and_replays_exactly(
     rec = read_recording(folder)
     assert [int(p["step"]) for p in rec.perception] == [0, 16]  # after chunk 1, before chunk 2
     # the video draws the keypoints steering uses: the first look's, then the followed ones
-    first, _ = _perceive(rec, _config(rec, []), 0)
-    later, _ = _perceive(rec, _config(rec, []), 1)
-    followed = followed_keypoints(first, {**first.centres, **later.centres}, "cpu").numpy()
+    def keypoints_of(i):
+        look, p = _look(rec, i)
+        g2o = {int(k): v for k, v in p["keypoints"]["geom_to_object"].items()}
+        return perceive(look.frames, look.cameras, cfg.perception, objects=rec.meta["objects"], geom_to_object=g2o)
+
+    first, later = keypoints_of(0), keypoints_of(1)
+    followed = follow_centres(first.xyz, list(first.labels), first.centres, {**first.centres, **later.centres})
     assert len(drawn) == 33 and not np.allclose(first.xyz, followed)
     assert all(np.allclose(k, first.xyz) for k in drawn[:16])
     assert all(np.allclose(k, followed) for k in drawn[16:])
@@ -194,15 +201,13 @@ def test_a_retried_grasp_perceives_again_opens_the_gripper_and_replays_exactly(
 def test_followed_keypoints_keep_an_unseen_objects_latest_centre():
     """A later look that misses an object (the arm hides it) leaves that object's keypoints at
     its latest known centre; a seen object's keypoints move with its centre."""
-    from types import SimpleNamespace
+    from perception.keypoints import follow_centres
 
-    from vls.runner import followed_keypoints
-
-    first = SimpleNamespace(xyz=np.array([[0.5, 0.0, 0.04], [0.3, 0.2, 0.01], [0.31, 0.21, 0.01]]),
-                            labels=["red cube", "green plate", "green plate"],
-                            centres={"red cube": [0.5, 0.0, 0.02], "green plate": [0.3, 0.2, 0.0]})
-    latest = {**first.centres, "red cube": [0.45, -0.1, 0.02]}  # the second look saw the cube moved
-    latest.update({"green plate": [0.3, 0.25, 0.0]})            # a third saw only the plate
-    xyz = followed_keypoints(first, latest, "cpu").numpy()
+    xyz0 = np.array([[0.5, 0.0, 0.04], [0.3, 0.2, 0.01], [0.31, 0.21, 0.01]])
+    labels = ["red cube", "green plate", "green plate"]
+    centres = {"red cube": [0.5, 0.0, 0.02], "green plate": [0.3, 0.2, 0.0]}
+    latest = {**centres, "red cube": [0.45, -0.1, 0.02]}  # the second look saw the cube moved
+    latest.update({"green plate": [0.3, 0.25, 0.0]})      # a third saw only the plate
+    xyz = follow_centres(xyz0, labels, centres, latest)
     np.testing.assert_allclose(xyz[0], [0.45, -0.1, 0.04], atol=1e-6)
-    np.testing.assert_allclose(xyz[1:], first.xyz[1:] + [0.0, 0.05, 0.0], atol=1e-6)
+    np.testing.assert_allclose(xyz[1:], xyz0[1:] + [0.0, 0.05, 0.0], atol=1e-6)

@@ -1,12 +1,12 @@
 """Evaluate the frozen base policies: valid behavior, target spread, named success, OOD drop, latency.
 
-Run as ``python -m vls.policies.evaluate_base`` (a runner: tqdm and a table on stdout)::
+Run as ``python -m vls.evaluation.base_policy`` (a runner: tqdm and a table on stdout)::
 
-    python -m vls.policies.evaluate_base --tasks touch_cube place_cube --policies diffusion flow \\
+    python -m vls.evaluation.base_policy --tasks touch_cube place_cube --policies diffusion flow \\
         --perturbations none position --episodes 100 --seed 0 --out outputs/base_eval
 
-For every (policy, task, perturbation) it runs ``--episodes`` closed-loop episodes with
-``vls.policies.rollout.run_base_episode`` and reports the rate of *some* valid behavior, the
+For every (policy, task, perturbation) it runs ``--episodes`` closed-loop episodes of the runner's
+own loop with ``method="base"`` and reports the rate of *some* valid behavior, the
 histogram of chosen targets, the success rate on the task's named default instruction (near
 chance for an instruction-free policy) and the median chunk time. ``--latency`` adds unsteered
 chunk latency at B = 1 and 20 with 10 and 100 denoising steps. Writes ``base_eval.json`` and
@@ -36,33 +36,44 @@ EVAL_SEED_OFFSET = 100_000  # episode seeds far from the demo seeds (0 .. N-1)
 def evaluate_cell(policy, task: str, perturbation: str, episodes: int, seed: int, *,
                   num_steps: int | None = None, action_steps: int | None = None,
                   progress=None) -> dict:
-    """``episodes`` base-policy episodes of ``task`` under ``perturbation`` -> summary row."""
-    from sim import make_env
-    from vls.policies.rollout import run_base_episode
+    """``episodes`` base-policy episodes of ``task`` under ``perturbation`` -> summary row.
 
-    env = make_env(task, perturbation=perturbation, seed=seed)
+    Each episode is ``vls run``'s own loop (``vls.runner.run_episode``) with ``method="base"``:
+    the agent samples one unsteered chunk per decision (``num_steps`` denoising steps, default
+    the policy's), with the run's per-chunk sampler seeds, until the world says the outcome is
+    decided. ``progress(record)`` is called after each episode.
+    """
+    from sim.tasks import get_task
+    from vls.run_config import RunConfig, VideoConfig
+    from vls.runner import Parts, run_episode
+
+    steps = num_steps or policy.cfg.num_inference_steps
+    cfg = RunConfig(task=task, method="base", perturbation=perturbation, policy=str(policy.kind),
+                    preset="", action_steps=action_steps or 0, record=False, device=str(policy.device),
+                    video=VideoConfig(enabled=False))
+    cfg.steering.num_steps = int(steps)
+    parts = Parts(policy=policy, vlm=None, device=str(policy.device))
+    tdef = get_task(task)
     results = []
     for i in range(episodes):
-        ep_seed = EVAL_SEED_OFFSET + seed + i
-        results.append(run_base_episode(env, policy, seed=ep_seed, num_steps=num_steps,
-                                        n_action_steps=action_steps))
+        r = run_episode(cfg, EVAL_SEED_OFFSET + seed + i, parts).record
+        r["valid"] = tdef.behavior_complete(r["outcome"])
+        r["target"] = tdef.chosen_target(r["outcome"])
+        results.append(r)
         if progress is not None:
-            progress(results[-1])
-    env.close()
-    hist = Counter(r.target or "(none)" for r in results)
+            progress(r)
+    hist = Counter(r["target"] or "(none)" for r in results)
     n = len(results)
     return {
         "task": task, "perturbation": perturbation, "policy": policy.kind,
-        "instruction": env.task.instruction, "n": n,
-        "valid_rate": sum(r.valid for r in results) / n,
-        "named_success_rate": sum(r.success for r in results) / n,
+        "instruction": results[0]["instruction"], "n": n, "num_steps": int(steps),
+        "valid_rate": sum(r["valid"] for r in results) / n,
+        "named_success_rate": sum(r["success"] for r in results) / n,
         "targets": dict(sorted(hist.items(), key=lambda kv: -kv[1])),
-        "mean_steps": statistics.fmean(r.steps for r in results),
-        "chunk_ms_median": statistics.median(ms for r in results for ms in r.chunk_ms),
-        "episodes": [
-            {"seed": r.seed, "valid": r.valid, "success": r.success, "target": r.target,
-             "steps": r.steps, "outcome": r.outcome} for r in results
-        ],
+        "mean_steps": statistics.fmean(r["steps"] for r in results),
+        "chunk_ms_median": statistics.median(r["chunk_ms_median"] for r in results),
+        "episodes": [{k: r[k] for k in ("seed", "valid", "success", "target", "steps", "outcome")}
+                     for r in results],
     }
 
 
@@ -92,7 +103,7 @@ def _table(rows: list[dict]) -> str:
 
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
-    parser = argparse.ArgumentParser(prog="python -m vls.policies.evaluate_base", description=__doc__,
+    parser = argparse.ArgumentParser(prog="python -m vls.evaluation.base_policy", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--tasks", nargs="+", default=["touch_cube", "place_cube"])
     parser.add_argument("--policies", nargs="+", default=["diffusion", "flow"],
@@ -131,7 +142,7 @@ def main(argv: list[str] | None = None) -> int:
                 valid = [0]
 
                 def progress(r, bar=bar, valid=valid):
-                    valid[0] += r.valid
+                    valid[0] += r["valid"]
                     bar.update(1)
                     bar.set_postfix(valid=f"{valid[0] / bar.n:.2f}", refresh=False)
 

@@ -6,7 +6,7 @@ episode's summary record, the same dict ``vls run`` writes per episode in ``summ
     {"seed", "success", "steps", "vlm_queries", "stages", "outcome", "chunk_ms_median", "error"}
 
 It must be importable by name (a module-level function) so process pools and Ray workers can
-load it. The default is ``vls.runner.run_episode_job``; tests plug in cheap fakes.
+load it. The default is ``vls.evaluation.run_job.run_episode_job``; tests plug in cheap fakes.
 """
 
 from __future__ import annotations
@@ -20,22 +20,12 @@ from pathlib import Path
 from typing import Any
 
 from vls.evaluation.jobs import EpisodeJob
+from vls.runner import SUMMARY_KEYS as EPISODE_KEYS
+from vls.runner import error_record
 
 logger = logging.getLogger(__name__)
 
 EpisodeFn = Callable[[EpisodeJob, "Path | None"], dict]
-EPISODE_KEYS = ("seed", "success", "steps", "vlm_queries", "stages", "outcome", "chunk_ms_median", "error")
-
-
-def error_record(seed: int, error: str, tb: str | None = None) -> dict[str, Any]:
-    """Record of an episode that crashed: a failure, with the error kept."""
-    rec = {"seed": seed, "success": False, "steps": 0, "vlm_queries": 0, "stages": [], "outcome": {},
-           "chunk_ms_median": None, "error": error}
-    if tb:
-        rec["traceback"] = tb
-    return rec
-
-
 def normalize_record(job: EpisodeJob, rec: Any) -> dict[str, Any]:
     """Check an episode function's return value; a malformed one becomes an error record."""
     if not isinstance(rec, dict):

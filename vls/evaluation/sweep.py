@@ -19,13 +19,13 @@ logger = logging.getLogger(__name__)
 
 
 def default_episode_fn() -> EpisodeFn:
-    from vls.runner import run_episode_job
+    from vls.evaluation.run_job import run_episode_job
 
     return run_episode_job
 
 
 def default_fingerprint() -> Callable[[EpisodeJob], str]:
-    from vls.runner import job_fingerprint
+    from vls.evaluation.run_job import job_fingerprint
 
     return job_fingerprint
 

@@ -1,0 +1,294 @@
+"""The agent: one object that turns observations into chunk decisions (VLS Algorithm 1).
+
+``vls run`` (the world's live observations), ``vls replay`` (recorded observations, no
+simulator) and the base evaluation (``method="base"``) all drive this one agent; none of them
+repeats a decision::
+
+    agent = SteeredAgent(cfg, policy, vlm, world.action_space)
+    notes = agent.start(instruction, look, objects, geom_to_object, stage_image=..., look_again=...)
+    while not done:
+        decision = agent.act(obs, chunk_index, chunk_seed(seed, chunk_index))
+        for i, action in enumerate(decision.chunk[:agent.n_exec]):
+            obs = world.step(agent.action_to_send(decision, action, world.last_sent()))
+        observed = agent.observe(decision, gripper=world.gripper_opening(obs))
+
+``start`` perceives the first look (keypoints of every camera fused, the first camera's image
+annotated) and asks the VLM for the stage reward programs through the sandbox (on failure the
+agent runs unsteered and says why in the notes). ``act`` samples one chunk from the frozen
+policy, steered by the current stage's program with the controller's guidance weight and grasp
+hold. ``observe`` feeds the chosen chunk's reward and the gripper state to the controller
+(adaptive guidance, Schmitt-trigger stage switching, VLM stage queries through
+``stage_image``), and looks again through ``look_again`` when a retried grasp starts
+(``RunConfig.reperceive_on_retry``).
+"""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+
+from perception.pipeline import Keypoints, perceive
+from sim.world import ActionSpace
+from vls.run_config import RunConfig
+
+logger = logging.getLogger(__name__)
+
+
+@dataclass
+class Look:
+    """What the cameras saw at one moment: ``frames`` {camera: {"rgb" (H, W, 3) uint8, "depth"
+    (H, W) m, "seg" (H, W) int32}} and ``cameras`` {camera: params with ``K`` (3, 3) and
+    ``T_world_cam`` (4, 4)}, first camera first."""
+
+    frames: dict[str, dict[str, np.ndarray]]
+    cameras: dict[str, Any]
+
+
+@dataclass
+class ChunkDecision:
+    """One chunk as the agent chose it.
+
+    index, seed: chunk number in the episode and its sampler seed. stage: the controller's stage
+    (0 = unsteered or every stage done); score_stage: the stage whose program scored the chunk.
+    guidance_weight: the controller's unitless weight in [0, 1]; lam = weight · λ_max, the λ
+    used. hold, hold_goal: grasp-hold weight and goal. open_gripper: execute it with the
+    gripper commanded open (a retried grasp). result: the sampler's ``SteeringResult``.
+    chunk: ``(T, D)`` float64 actions; traj: ``(T, 3)`` the chosen EE trajectory; ms: sampling
+    time.
+    """
+
+    index: int
+    seed: int
+    stage: int
+    score_stage: int
+    guidance_weight: float
+    lam: float
+    hold: float
+    hold_goal: str
+    open_gripper: bool
+    result: Any
+    chunk: np.ndarray
+    traj: np.ndarray
+    ms: float
+
+
+@dataclass
+class Observed:
+    """What ``observe`` did: the controller's ``decision`` (None when nothing triggered), its
+    trace ``event`` (with the stage-query ``image`` when the VLM was asked), and a new ``look``
+    with its keypoints when the agent looked again."""
+
+    decision: Any = None
+    event: dict[str, Any] | None = None
+    look: Look | None = None
+    keypoints: Keypoints | None = None
+
+
+@dataclass
+class EpisodeStart:
+    """What ``start`` produced: keypoints, the annotated image, the program's source and
+    stages (None / [] when unsteered), its repair attempts, and notes for the summary."""
+
+    keypoints: Keypoints
+    annotated: np.ndarray
+    source: str | None
+    stages: list[str]
+    attempts: int
+    notes: list[str] = field(default_factory=list)
+
+
+def uses_rewards(steering) -> bool:
+    """Whether a (method-resolved) steering config needs reward programs at all."""
+    return steering.guidance or steering.fk or steering.batch_size > 1
+
+
+def grasp_hold_for(steering, controller) -> tuple[float, str]:
+    """(weight, goal) of the grasp-hold reward for the next chunk: ``steering.grasp_hold`` with
+    goal "closed" while the controller wants the gripper kept closed (``keep_closed``), "open"
+    while it wants it reopened for a new grasp (``reopen``), else weight 0 (also without a
+    controller)."""
+    if controller is not None and controller.keep_closed:
+        return steering.grasp_hold, "closed"
+    if controller is not None and controller.reopen:
+        return steering.grasp_hold, "open"
+    return 0.0, "closed"
+
+
+def action_adapter(space: ActionSpace, device: str):
+    """The ``actions (B, T, D) -> EE trajectory (B, T, 3)`` adapter a world's action space
+    declares: forward kinematics of its arm, or the cumulative sum of EE deltas (origin set per
+    chunk from ``obs["ee_pos"]``)."""
+    from vls.policies.adapters import EEDeltaToTrajectory, JointToEETrajectory
+
+    if space.kind == "joint_targets":
+        return JointToEETrajectory(device, urdf_path=space.urdf_path, ee_link=space.ee_link)
+    return EEDeltaToTrajectory(np.zeros(3), device, scale=space.delta_scale)
+
+
+class SteeredAgent:
+    """Policy, action adapter, reward program, keypoints, sampler and controller of an episode.
+
+    cfg: the run config (method, steering, controller, perception, retries). policy: a loaded
+    frozen policy. vlm: a ``rewards.vlm`` client (None when the method needs no rewards).
+    space: the world's ``ActionSpace``; it must match the policy's action size.
+    want_program: ask the VLM for programs even when the method needs none (a what-if replay of
+    a steered recording under ``base`` still scores its chunks); default: when it needs them.
+    """
+
+    def __init__(self, cfg: RunConfig, policy, vlm, space: ActionSpace, *, device: str = "cpu",
+                 adapter=None, want_program: bool | None = None) -> None:
+        from vls.steering import resolve_method
+
+        if policy.action_dim != space.dim:
+            raise ValueError(f"the policy acts in {policy.action_dim} dimensions but the world's "
+                             f"{space.kind} actions have {space.dim}; use a policy trained for this world")
+        self.cfg, self.policy, self.vlm, self.space, self.device = cfg, policy, vlm, space, device
+        self.adapter = adapter if adapter is not None else action_adapter(space, device)
+        self.steer_cfg, self.ctrl_cfg = resolve_method(cfg.method, cfg.steering, cfg.controller)
+        self.base_cfg, _ = resolve_method("base", cfg.steering, cfg.controller)
+        self.n_exec = cfg.action_steps or policy.n_action_steps
+        if not 1 <= self.n_exec <= policy.horizon:
+            raise ValueError(f"action_steps={self.n_exec} must be in [1, the policy's chunk horizon "
+                             f"{policy.horizon}]")
+        self.want_program = uses_rewards(self.steer_cfg) if want_program is None else want_program
+        self.program = None
+        self.controller = None
+        self.kp: Keypoints | None = None
+
+    @property
+    def steered(self) -> bool:
+        """Whether chunks are steered (a program was accepted and the method uses it)."""
+        return self.program is not None and uses_rewards(self.steer_cfg)
+
+    # ------------------------------------------------------------------------------ episode
+    def start(self, instruction: str, look: Look, objects: dict[str, str],
+              geom_to_object: dict[int, str], *, stage_image: Callable[[], np.ndarray],
+              look_again: Callable[[], Look]) -> EpisodeStart:
+        """Perceive the first look, generate the reward programs and set up the controller."""
+        from perception.annotate import annotate
+        from rewards.vlm import RewardGenerationFailed, RewardRequest
+        from vls.controller import StageController
+
+        self.instruction, self.objects, self.geom_to_object = instruction, objects, geom_to_object
+        self._look_again, self._stage_image = look_again, stage_image
+        kp = self._perceive(look)
+        notes = [f"perception found no keypoints for {name!r}: {why}" for name, why in kp.missing.items()]
+        annotated = annotate(look.frames[kp.camera]["rgb"], kp.pixels, masks=kp.masks)
+        self.kp, self.annotated = kp, annotated
+        self.kp_t = torch.as_tensor(np.asarray(kp.xyz), dtype=torch.float32, device=self.device)
+        self.centres = dict(kp.centres)  # each object's latest centre estimate
+        self.program, self.stage_names, source, attempts = None, [], None, 0
+        if self.want_program and self.vlm is not None:
+            self.vlm.new_transcript()
+            try:
+                resp = self.vlm.generate_rewards(RewardRequest(
+                    instruction, kp.xyz, kp.labels, annotated, horizon=self.policy.horizon,
+                    centres=kp.centres))
+                self.program, self.stage_names = resp.program, list(resp.stages)
+                source, attempts = resp.source, resp.attempts
+            except RewardGenerationFailed as exc:
+                notes.append(f"reward generation failed, episode ran unsteered: {exc}")
+                logger.warning(notes[-1])
+        self.controller = (StageController(self.ctrl_cfg, self.program.num_stages, stage_query=self._ask)
+                           if self.steered else None)
+        return EpisodeStart(kp, annotated, source, list(self.stage_names), attempts, notes)
+
+    def _perceive(self, look: Look) -> Keypoints:
+        return perceive(look.frames, look.cameras, self.cfg.perception, objects=self.objects,
+                        geom_to_object=self.geom_to_object)
+
+    def _ask(self, q):
+        from rewards.vlm import StageRequest
+
+        self._asked = self._stage_image()
+        return self.vlm.stage_query(StageRequest(
+            self.instruction, self.stage_names, q.current_stage, q.trigger, q.normalized_reward,
+            q.gripper_closed, q.gripper_opening, labels=list(self.kp.labels),
+            initial_image=self.annotated, current_image=self._asked))
+
+    def transcript(self) -> list[dict[str, Any]]:
+        """Every VLM exchange of the episode (reward generation, repairs, stage queries)."""
+        return self.vlm.transcript.to_dicts() if self.vlm is not None and self.want_program else []
+
+    # ------------------------------------------------------------------------------ chunks
+    def act(self, obs: dict[str, np.ndarray], index: int, seed: int) -> ChunkDecision:
+        """Sample chunk ``index`` from observation ``obs`` with sampler seed ``seed``."""
+        from vls.steering import steer
+        from vls.steering.grasp_hold import grasp_hold_reward
+
+        c = self.controller
+        stage = c.stage if c else 0
+        weight = c.guidance_weight if c else 0.0
+        program = self.program if self.steered else None
+        score_stage = stage or (program.num_stages if program is not None else 0)
+        hold, hold_goal = grasp_hold_for(self.steer_cfg, c)
+        steer_cfg = self.steer_cfg if program is not None else self.base_cfg
+        reward_fn = action_reward = None
+        if program is not None:
+            kp_t = self.kp_t
+
+            def reward_fn(traj):
+                return program.reward(score_stage, kp_t, traj)
+            if hold > 0:
+                action_reward = grasp_hold_reward(hold, hold_goal)
+        if self.space.kind == "ee_delta":
+            self.adapter.set_origin(np.asarray(obs["ee_pos"], dtype=np.float64))
+        gen = torch.Generator(device=self.device).manual_seed(int(seed))
+        t0 = time.perf_counter()
+        cond = self.policy.encode(obs)
+        res = steer(self.policy, cond, reward_fn, self.adapter if program is not None else None,
+                    steer_cfg, guidance_weight=weight, generator=gen, action_reward=action_reward)
+        ms = 1000.0 * (time.perf_counter() - t0)
+        return ChunkDecision(
+            index=index, seed=int(seed), stage=stage, score_stage=score_stage,
+            guidance_weight=float(weight), lam=float(weight * steer_cfg.lambda_max), hold=hold,
+            hold_goal=hold_goal, open_gripper=bool(self.cfg.open_on_retry and c is not None and c.reopen),
+            result=res, chunk=res.chunk.detach().cpu().numpy().astype(np.float64),
+            traj=self.trajectory(res), ms=ms)
+
+    def trajectory(self, res) -> np.ndarray:
+        """EE trajectory ``(T, 3)`` of the chosen particle (through the adapter when not scored)."""
+        if res.traj is not None:
+            return res.traj[res.best_index].detach().cpu().numpy()
+        with torch.no_grad():
+            return self.adapter(res.chunk[None].float())[0].detach().cpu().numpy()
+
+    def action_to_send(self, decision: ChunkDecision, action: np.ndarray, previous: np.ndarray) -> np.ndarray:
+        """The action executed for ``action`` of ``decision``: joint targets moved at most
+        ``max_joint_step`` from ``previous`` (the last sent), the gripper opened on a retry."""
+        a = self.space.limit_joint_step(action, previous, self.cfg.max_joint_step)
+        return self.space.open_gripper(a) if decision.open_gripper else a
+
+    def observe(self, decision: ChunkDecision, gripper: float) -> Observed:
+        """Feed the executed chunk's reward and the gripper opening (0 closed .. 1 open) to the
+        controller; look again when a retried grasp starts."""
+        c = self.controller
+        if c is None:
+            return Observed()
+        self._asked = None
+        retrying = c.reopen
+        verdict = c.observe(decision.result.reward, gripper=gripper)
+        out = Observed(decision=verdict)
+        if self.cfg.reperceive_on_retry and c.reopen and not retrying:
+            out.look = self._look_again()
+            out.keypoints = self._perceive(out.look)
+            self.centres.update(out.keypoints.centres)
+            self.kp_t = self.followed_keypoints()
+        if verdict is not None:
+            out.event = dict(c.trace[-1])
+            if self._asked is not None:
+                out.event["image"] = self._asked
+        return out
+
+    def followed_keypoints(self) -> torch.Tensor:
+        """(K, 3): the first look's keypoints moved with each object's latest centre estimate."""
+        from perception.keypoints import follow_centres
+
+        xyz = follow_centres(self.kp.xyz, list(self.kp.labels), self.kp.centres, self.centres)
+        return torch.as_tensor(xyz, dtype=torch.float32, device=self.device)

@@ -1,0 +1,173 @@
+"""``RunConfig``: every option of ``vls run`` and of each ``vls eval`` episode, in one dataclass.
+
+It reaches every config an episode uses: the world (``tabletop``), perception, the VLM and its
+sandbox, steering and the controller, the video. ``build_run_config`` resolves it from the
+defaults, a steering preset, a YAML file and ``--set a.b=value`` overrides; the resolved config
+is written beside every output and recorded in every episode, so a recording re-builds it.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from perception.pipeline import PerceptionConfig
+from rewards.pool import SandboxConfig
+from rewards.vlm.config import VLMConfig
+from sim.env import EnvConfig
+from vls.config import build_config, load_yaml, to_dict
+from vls.controller import ControllerConfig
+from vls.steering.config import SteeringConfig
+
+
+@dataclass
+class VideoConfig:
+    """The per-episode MP4: front camera with keypoints, chosen EE trajectory and stage drawn on."""
+
+    enabled: bool = True
+    camera: str = "front"
+    width: int = 320
+    height: int = 240
+    scale: int = 2  # upscaling before drawing, so labels stay legible
+    fps: float = 10.0
+
+    def __post_init__(self) -> None:
+        if self.width < 16 or self.height < 16 or self.scale < 1:
+            raise ValueError(f"video needs width, height >= 16 and scale >= 1, got {self.width}x{self.height}x{self.scale}")
+        if self.fps <= 0:
+            raise ValueError(f"video.fps must be > 0, got {self.fps}")
+
+
+@dataclass
+class RunConfig:
+    """Options of ``vls run`` (and of every episode of ``vls eval``).
+
+    task / perturbation: names a registered world serves (``vls list tasks``).
+    instruction: what the VLM is told; "" = the task's default instruction. The world judges
+        success against it: its task reads the object(s) it names as the episode's targets
+        (``sim.resolve_targets``), once per episode, unless ``targets`` sets them explicitly
+        ({"cube": "blue cube", "plate": "green plate"}). No VLM backend decides success.
+    method: ``base``, ``vls``, an ablation or a baseline (``vls.steering.methods.METHODS``).
+    policy: ``diffusion`` / ``flow`` (the bundled checkpoint ``<kind>_<task>``), a bundled name
+        (``diffusion_touch_cube``) or a checkpoint folder.
+    preset: a steering preset (``configs/steering/<name>.yaml``: ``tabletop``, tuned for this
+        task world and the default, or the paper's Table 2 columns ``calvin``, ``libero_pro``,
+        ``real_world``) applied under ``steering`` and ``controller``; "" = the dataclass
+        defaults.
+    episodes, seed: episode i uses seed ``seed + i`` for its scene and its sampler seeds.
+    max_steps: control steps per episode (0 = the task's horizon).
+    action_steps: actions executed per chunk (0 = the policy's ``n_action_steps``).
+    threads: torch CPU threads (results are bit-identical only for the same count).
+    record: write ``recording.h5`` (needed by ``vls replay``); transcript and keypoint PNG are
+        always written when an output folder is given.
+    max_joint_step: bound on how far each executed joint target may move from the previous one
+        [rad per control step], the joint-speed limit of a position-controlled arm (default 0.1,
+        1 rad/s; the scripted demonstrations move at most ~0.09); 0 = off. It applies to every
+        method alike: a steered chunk whose first targets lie far from the arm (the first chunk
+        of a carry, pulled to the plate) is then followed at that speed instead of in one swing
+        that throws a held cube. Recordings keep the executed (limited) actions.
+    reperceive_on_retry: when the controller starts retrying a grasp (``StageController.reopen``
+        turns on: a grasp closed on nothing, an object lost), run perception again on the
+        current frame and move each object's first-frame keypoints by the shift of its
+        estimated centre since the first look (``perception.keypoints.follow_centres``). An
+        object the new look misses (the arm above it hides it) keeps the centre of the latest
+        look that saw it. Off = the first frame's keypoints for the whole episode.
+    open_on_retry: while the controller retries a grasp (``StageController.reopen``), execute
+        the chunk with the gripper commanded open (1), until the gripper is seen open. The
+        reopening reward alone (``vls.steering.grasp_hold``, goal "open") did not open it: a
+        frozen policy whose fingers have closed stays in its carrying mode. Off = the chunk's
+        own gripper commands.
+    tabletop, perception, vlm, sandbox, steering, controller, video: the parts' own configs.
+    """
+
+    task: str = "touch_cube"
+    instruction: str = ""
+    method: str = "vls"
+    policy: str = "diffusion"
+    perturbation: str = "none"
+    targets: dict[str, str] = field(default_factory=dict)
+    preset: str = "tabletop"
+    episodes: int = 1
+    seed: int = 0
+    device: str = "cpu"
+    max_steps: int = 0
+    action_steps: int = 0
+    threads: int = 1
+    record: bool = True
+    max_joint_step: float = 0.1
+    reperceive_on_retry: bool = True
+    open_on_retry: bool = True
+    video: VideoConfig = field(default_factory=VideoConfig)
+    # options of the tabletop world (its task, perturbation and seed come from the run)
+    tabletop: EnvConfig = field(default_factory=EnvConfig)
+    steering: SteeringConfig = field(default_factory=SteeringConfig)
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    # a distractor can hide an object from the camera: the episode goes on (unsteered when the
+    # instruction's target is the hidden one) instead of crashing on ObjectNotFoundError. The
+    # wrist camera sees what the arm hides from the front one when a retried grasp looks again.
+    perception: PerceptionConfig = field(
+        default_factory=lambda: PerceptionConfig(cameras=["front", "wrist"], on_missing="warn"))
+    vlm: VLMConfig = field(default_factory=VLMConfig)
+    sandbox: SandboxConfig = field(default_factory=SandboxConfig)
+
+    def __post_init__(self) -> None:
+        from sim import resolve_targets, world_for
+        from vls.steering.methods import METHODS
+
+        world = world_for(self.task)  # raises for an unknown task, listing the known ones
+        if self.perturbation not in world.perturbations():
+            raise ValueError(f"unknown perturbation {self.perturbation!r}; choose from "
+                             f"{sorted(world.perturbations())}")
+        if self.method not in METHODS:
+            raise ValueError(f"unknown method {self.method!r}; choose from {sorted(METHODS)}")
+        if not self.policy:
+            raise ValueError("policy must be 'diffusion', 'flow', a bundled checkpoint name or a folder")
+        if self.episodes < 1:
+            raise ValueError(f"episodes must be >= 1, got {self.episodes}")
+        if self.seed < 0:
+            raise ValueError(f"seed must be >= 0, got {self.seed}")
+        if self.max_steps < 0 or self.action_steps < 0:
+            raise ValueError("max_steps and action_steps must be >= 0 (0 = the task's / policy's default)")
+        if self.threads < 1:
+            raise ValueError(f"threads must be >= 1, got {self.threads}")
+        if self.max_joint_step < 0:
+            raise ValueError(f"max_joint_step must be >= 0 (0 = off), got {self.max_joint_step}")
+        resolve_targets(self.task, self.instruction, self.targets)  # the world must read them
+
+    @property
+    def checkpoint(self) -> str:
+        """What ``load_policy`` gets: ``diffusion`` -> ``diffusion_<task>``; anything else as is."""
+        return f"{self.policy}_{self.task}" if self.policy in ("diffusion", "flow") else self.policy
+
+
+def build_run_config(file: str | Path | None = None, overrides: list[str] | None = None,
+                     base: dict | None = None) -> RunConfig:
+    """Defaults (or ``base``, e.g. a recorded config) <- YAML ``file`` <- ``--set`` overrides.
+
+    A steering ``preset`` named in the file or the overrides fills ``steering`` and
+    ``controller`` first, under the file's and the overrides' own values; a preset already
+    resolved into ``base`` is not applied again.
+    """
+    from vls.config import parse_override
+    from vls.steering.presets import load_preset
+
+    data = to_dict(RunConfig()) if base is None else json.loads(json.dumps(base))
+    named = data["preset"] if base is None else None  # the default preset, unless recorded
+    if file is not None:
+        named = load_yaml(file).get("preset", named)
+    for text in overrides or []:
+        path, value = parse_override(text)
+        if path == ["preset"]:
+            named = value
+    if named:
+        s, c = load_preset(str(named))
+        data["steering"], data["controller"] = to_dict(s), to_dict(c)
+    return build_config(RunConfig, file, overrides, base=data)
+
+
+def chunk_seed(episode_seed: int, chunk_index: int) -> int:
+    """Seed of the sampler's generator for chunk ``chunk_index`` of an episode (63-bit)."""
+    return int(np.random.SeedSequence([int(episode_seed), int(chunk_index), 7]).generate_state(2, np.uint64)[0] >> 1)
