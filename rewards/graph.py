@@ -34,6 +34,18 @@ traj[b] is exactly dg/dx_b (the two copies' gradients add up). The worker verifi
 program's value on a whole batch is the mean (or sum) of these, so a program that mixes
 particles is rejected instead of being silently reinterpreted.
 
+Static shapes and cost. ``from_dict`` first runs the whole graph on the ``meta`` device (shapes
+only, nothing allocated or computed): every output shape must be a function of the input
+shapes alone and equal the recorded one, so an op whose size depends on data (a boolean mask,
+``repeat_interleave`` by a tensor) is refused before anything runs, and the replay can never
+allocate more than it declared. The same pass measures ``GraphCost``: elements created and
+work (FLOPs of matrix products and distance matrices from ``torch.utils.flop_counter`` plus
+every element read or written), per particle, bounded by ``GraphLimits``. It also bounds the
+values of integer tensors (``rewards.intervals``): an index fed to ``gather``,
+``index_select`` or ``index`` must provably lie inside its dimension for every input, so no
+trajectory can make the replay raise (on CUDA: a device-side assert that poisons the
+process's context).
+
 Dtype and device. Tensors that the trace created in ``float_dtype`` (constants, factory calls,
 ``.float()``) are created in the floating dtype of the inputs at replay, and every device
 argument becomes the inputs' device, so a graph traced on CPU in float32 runs on any device in
@@ -50,6 +62,8 @@ import threading
 from dataclasses import dataclass
 
 import torch
+
+from rewards.errors import ProgramRejected
 
 logger = logging.getLogger(__name__)
 
@@ -86,6 +100,12 @@ DTYPES = {
     "int16": torch.int16, "int8": torch.int8, "uint8": torch.uint8, "bool": torch.bool,
 }
 DTYPE_NAMES = {v: k for k, v in DTYPES.items()}
+# Overloads whose output size depends on tensor data (refused even before the meta check).
+DATA_DEPENDENT_OVERLOADS = frozenset({
+    "aten.repeat_interleave.Tensor", "aten.repeat_interleave.self_Tensor",
+})
+# Ops whose work is not linear in their inputs and outputs and that FlopCounterMode skips.
+DISTANCE_OPS = frozenset({"_cdist_forward", "_euclidean_dist"})
 MEMORY_FORMATS = {
     "contiguous_format": torch.contiguous_format, "preserve_format": torch.preserve_format,
 }
@@ -99,28 +119,61 @@ class GraphError(ValueError):
 
 
 class GraphTooLarge(GraphError):
-    """A graph exceeds GraphLimits (too many ops or constant elements, too large a tensor)."""
+    """A graph exceeds GraphLimits (too many ops or constant elements, too large a tensor,
+    too much work) or makes a tensor whose size depends on data (so it has no bound)."""
+
+
+class IndexOutOfRange(GraphError):
+    """An index tensor is not provably inside the dimension it indexes."""
 
 
 @dataclass(frozen=True)
 class GraphLimits:
-    """Bounds on a graph description (checked before replay).
+    """Bounds on a graph description (checked before replay), per particle.
 
-    Element counts are per particle (the graph runs on one trajectory): max_node_elements for
-    any single tensor, max_total_elements for all tensors the graph creates together, which
-    bounds the memory a replay can take in this process.
+    max_node_elements: any single tensor; max_total_elements: all tensors the graph creates
+    together (bounds the memory of a replay: at batch B at most B * max_total_elements
+    elements, twice that with gradients); max_work: FLOP-equivalents (see ``GraphCost``);
+    max_nodes: operations (bounds the per-call dispatch overhead); max_constant_elements:
+    the constants shipped with the graph.
     """
 
-    max_nodes: int = 20_000
-    max_constant_elements: int = 1_000_000
-    max_node_elements: int = 1_000_000
-    max_total_elements: int = 4_000_000
+    max_nodes: int = 4_000
+    max_constant_elements: int = 100_000
+    max_node_elements: int = 250_000
+    max_total_elements: int = 1_000_000
+    max_work: int = 5_000_000
 
     def __post_init__(self):
         for name in ("max_nodes", "max_constant_elements", "max_node_elements",
-                     "max_total_elements"):
+                     "max_total_elements", "max_work"):
             if getattr(self, name) < 1:
                 raise ValueError(f"GraphLimits.{name} must be >= 1")
+
+
+@dataclass(frozen=True)
+class GraphCost:
+    """What one particle's replay creates and computes, measured on the meta device.
+
+    elements: tensor elements of every node output and constant; work: FLOPs of matrix
+    products and distance matrices plus every element each op reads and writes.
+    """
+
+    nodes: int
+    elements: int
+    work: int
+
+
+def graph_rejection(exc: GraphError, stage: int, name: str) -> ProgramRejected:
+    """The rejection for a stage whose graph failed validation: ``resource`` (size, work, or
+    a size that depends on data), ``contract`` (an index not provably in range) or
+    ``forbidden`` (an op or argument outside the table)."""
+    if isinstance(exc, GraphTooLarge):
+        return ProgramRejected("resource", f"{name}: traced graph too large: {exc}",
+                               stage=stage)
+    if isinstance(exc, IndexOutOfRange):
+        return ProgramRejected("contract", f"{name}: {exc}", stage=stage)
+    return ProgramRejected("forbidden", f"{name}: {exc}", stage=stage)
 
 
 def op_name(target) -> str:
@@ -144,6 +197,9 @@ def resolve_op(name: str):
         raise GraphError(f"op {name!r} is not on the reward-graph allowlist")
     if overload.endswith("out") or "_out" in overload:
         raise GraphError(f"op {name!r}: out= overloads are not allowed")
+    if name in DATA_DEPENDENT_OVERLOADS:
+        raise GraphTooLarge(f"op {name!r} makes a tensor whose size depends on data (repeat counts "
+                         "from a tensor); use a fixed int or torch.where")
     try:
         return getattr(getattr(torch.ops.aten, packet), overload)
     except AttributeError as exc:
@@ -384,8 +440,10 @@ class ReplayGraph:
     """
 
     def __init__(self, description: dict, nodes, constants, output: str, input_shapes,
-                 float_dtype: torch.dtype, particle_batch: int = 1, scale: float = 1.0):
+                 float_dtype: torch.dtype, particle_batch: int = 1, scale: float = 1.0,
+                 cost: GraphCost | None = None):
         self.description = description
+        self.cost = cost
         self._nodes = nodes
         self._constants = constants  # name -> (cpu tensor, is traced float dtype)
         self._output = output
@@ -455,7 +513,6 @@ class ReplayGraph:
             tensor = torch.tensor(values, dtype=dtype).reshape(shape)
             constants[name] = (tensor, dtype == float_dtype)
             known.add(name)
-        total = n_const
         raw_nodes = data.get("nodes")
         if not isinstance(raw_nodes, list) or len(raw_nodes) > limits.max_nodes:
             raise GraphTooLarge(f"nodes must be a list of at most {limits.max_nodes} operations")
@@ -481,13 +538,8 @@ class ReplayGraph:
                 raise GraphError(f"node {name!r} has no recorded output shape")
             if shape and isinstance(shape[0], list):
                 shape = tuple(_shape(s, limits) for s in shape)
-                total += sum(math.prod(s) for s in shape)
             else:
                 shape = _shape(shape, limits)
-                total += math.prod(shape)
-            if total > limits.max_total_elements:
-                raise GraphTooLarge(f"the graph's tensors would hold more than "
-                                    f"{limits.max_total_elements} elements per particle")
             if fn is operator.getitem and not (len(args) == 2 and isinstance(args[0], _Ref)
                                                and type(args[1]) is int):
                 raise GraphError(f"node {name!r}: getitem takes (node, int)")
@@ -496,8 +548,10 @@ class ReplayGraph:
         output = data.get("output")
         if output not in known:
             raise GraphError("graph output refers to an unknown node")
+        cost = _check_shapes(nodes, constants, tuple(zip(("keypoints", "traj"), shapes)),
+                             float_dtype, limits)
         return cls(data, tuple(nodes), constants, output, tuple(shapes), float_dtype,
-                   batch, float(scale))
+                   batch, float(scale), cost)
 
     def __call__(self, keypoints: torch.Tensor, traj: torch.Tensor) -> torch.Tensor:
         """Run the graph as traced: keypoints (K,3), traj (n,T,3) -> 0-dim value."""
@@ -582,6 +636,74 @@ class ReplayGraph:
             value = tensor.to(device=device, dtype=dtype if is_float else tensor.dtype)
             self._cache[key] = value
         return value
+
+
+def _check_shapes(nodes: list[_Node], constants: dict, inputs: tuple, float_dtype: torch.dtype,
+                  limits: GraphLimits) -> GraphCost:
+    """Run the graph on the meta device: check every recorded shape, measure the cost and
+    prove every index in range. Raises GraphError, GraphTooLarge or IndexOutOfRange."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    from rewards.intervals import IntervalTracker
+
+    meta = torch.device("meta")
+    env: dict[str, object] = {name: torch.empty(shape, dtype=float_dtype, device=meta)
+                              for name, shape in inputs}
+    ranges = IntervalTracker()
+    elements = 0
+    for name, (tensor, is_float) in constants.items():
+        env[name] = torch.empty(tensor.shape, dtype=float_dtype if is_float else tensor.dtype,
+                                device=meta)
+        ranges.constant(name, tensor)
+        elements += tensor.numel()
+    context = {"device": meta, "float_dtype": float_dtype}
+    work = 0
+    with FlopCounterMode(display=False) as flops:
+        for node in nodes:
+            args = _bind(node.args, env, context)
+            kwargs = _bind(node.kwargs, env, context)
+            op = op_name(node.fn)
+            try:
+                value = node.fn(*args, **kwargs)
+            except Exception as exc:  # noqa: BLE001 - any failure means "not shape-static"
+                first = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
+                raise GraphTooLarge(f"op {op} ({node.name}) cannot be sized from shapes alone "
+                                    f"({first}): the size of its result would depend on the "
+                                    "data (a boolean mask, a count taken from a tensor?), so "
+                                    "its memory has no bound; use torch.where and fixed "
+                                    "sizes") from None
+            if _shape_of(value) != node.shape:
+                raise GraphError(f"node {node.name}: recorded shape {node.shape} differs from "
+                                 f"the shape its op makes, {_shape_of(value)}")
+            outs = [value] if isinstance(value, torch.Tensor) else list(value)
+            out_numel = sum(t.numel() for t in outs if isinstance(t, torch.Tensor))
+            elements += out_numel
+            work += out_numel + sum(t.numel() for t in _tensors(args) + _tensors(kwargs))
+            if node.fn is not operator.getitem and node.fn._opname in DISTANCE_OPS:
+                work += 3 * out_numel * args[0].shape[-1]
+            if elements > limits.max_total_elements:
+                raise GraphTooLarge(f"the graph's tensors would hold more than "
+                                    f"{limits.max_total_elements} elements per particle")
+            problem = ranges.step(node.name, node.fn, node.args, node.kwargs, args, value)
+            if problem:
+                raise IndexOutOfRange(f"node {node.name} ({op}): {problem}")
+            env[node.name] = value
+        work += flops.get_total_flops()
+    if work > limits.max_work:
+        raise GraphTooLarge(f"the graph would cost about {work:.3g} FLOPs per particle, more "
+                            f"than the limit of {limits.max_work:.3g}; a reward needs few "
+                            "small operations (no large matrix products)")
+    return GraphCost(len(nodes), elements, work)
+
+
+def _tensors(value) -> list[torch.Tensor]:
+    if isinstance(value, torch.Tensor):
+        return [value]
+    if isinstance(value, (list, tuple)):
+        return [t for v in value for t in _tensors(v)]
+    if isinstance(value, dict):
+        return [t for v in value.values() for t in _tensors(v)]
+    return []
 
 
 def _shape_of(value):

@@ -34,7 +34,7 @@ import sys
 import tempfile
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import MISSING, asdict, dataclass, field, fields
 from pathlib import Path
 
 from rewards.errors import ProgramRejected
@@ -48,6 +48,7 @@ logger = logging.getLogger(__name__)
 BOOT = ("import sys; sys.path.insert(0, sys.argv[1]); from rewards.worker import main; "
         "sys.exit(main(sys.argv[2:]))")
 WORKER_ENV = {
+    "CUDA_VISIBLE_DEVICES": "",  # the worker computes on the CPU: no program touches a GPU
     "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1",
     "PYTHONDONTWRITEBYTECODE": "1", "PYTHONHASHSEED": "0", "LC_ALL": "C",
 }
@@ -62,7 +63,9 @@ class SandboxConfig:
     is retired. wall_seconds / cpu_seconds: per-program wall-clock and CPU-time budgets.
     start_seconds: how long a worker may take to boot (torch import + warm-up).
     workdir_parent: folder for the workers' empty working directories (default: the system
-    temporary folder).
+    temporary folder). deployment_batch: the particle batch B rewards are called with (the
+    steering batch size; Table 2: 20); the parent replays every accepted stage at it and
+    rejects one whose reward+gradient call takes more than max_reward_ms.
     """
 
     pool_size: int = 1
@@ -71,6 +74,8 @@ class SandboxConfig:
     cpu_seconds: float = 10.0
     start_seconds: float = 180.0
     workdir_parent: str | None = None
+    deployment_batch: int = 20
+    max_reward_ms: float = 250.0
     isolation: IsolationLimits = field(default_factory=IsolationLimits)
     probe: ProbeConfig = field(default_factory=ProbeConfig)
     static: StaticLimits = field(default_factory=StaticLimits)
@@ -81,20 +86,23 @@ class SandboxConfig:
             raise ValueError(f"pool_size must be >= 0, got {self.pool_size}")
         if self.max_uses < 1:
             raise ValueError(f"max_uses must be >= 1, got {self.max_uses}")
-        for name in ("wall_seconds", "cpu_seconds", "start_seconds"):
+        if self.deployment_batch < 1:
+            raise ValueError(f"deployment_batch must be >= 1, got {self.deployment_batch}")
+        for name in ("wall_seconds", "cpu_seconds", "start_seconds", "max_reward_ms"):
             if getattr(self, name) <= 0:
                 raise ValueError(f"{name} must be > 0, got {getattr(self, name)}")
         if self.cpu_seconds >= self.isolation.cpu_seconds_lifetime:
             raise ValueError("cpu_seconds must be below isolation.cpu_seconds_lifetime")
 
     def to_json(self) -> str:
-        from vls.config import to_dict
-        return json.dumps(to_dict(self))
+        return json.dumps(asdict(self))
 
     @classmethod
     def from_json(cls, text: str) -> SandboxConfig:
-        from vls.config import from_dict
-        return from_dict(cls, json.loads(text))
+        data = json.loads(text)
+        nested = {f.name: f.default_factory for f in fields(cls)
+                  if f.default_factory is not MISSING}
+        return cls(**{k: nested[k](**v) if k in nested else v for k, v in data.items()})
 
 
 class WorkerStartError(RuntimeError):

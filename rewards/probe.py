@@ -8,7 +8,8 @@ workspace) the stage must
 - be finite, and have a finite gradient w.r.t. the trajectories,
 - be deterministic: a second run gives bit-identical value and gradient,
 - treat particles independently: its value on the batch equals the mean (the paper's
-  ``reward.mean()``) or the sum of its per-particle values,
+  ``reward.mean()``) or the sum of its per-particle values, and so does its gradient (a
+  program that branches on the batch size fails here),
 
 and over all probe scenes its gradient must not be identically zero (a reward that cannot
 steer is an error, not a no-op). Failures raise ProgramRejected with reason ``contract``,
@@ -108,6 +109,9 @@ def rejection_from_exception(exc: BaseException, stage: int, name: str, source: 
     """Classify an exception raised by program code into a ProgramRejected."""
     line, detail = program_traceback(exc, source)
     where = f"line {line}: " if line else ""
+    if isinstance(exc, ProgramRejected):  # a guard of the program's torch refused a call
+        return ProgramRejected(exc.reason, f"{where}{name}: {exc.message}", line=line,
+                               stage=stage, detail=detail)
     if is_memory_error(exc):
         return ProgramRejected("resource", f"{where}{name} ran out of memory while {during} "
                                "(it allocates far more than a reward needs).", line=line,
@@ -148,9 +152,14 @@ def check_output(out, stage: int, name: str, what: str = "") -> torch.Tensor:
     return out
 
 
-def _value_and_grad(fn, stage, name, source, keypoints, traj):
+def _value_and_grad(fn, stage, name, source, keypoints, traj, one_particle: bool = False):
+    """(value, gradient w.r.t. traj) of ``fn`` on the batch ``traj`` (B,T,3), or with
+    ``one_particle`` on ``particle_batch(traj)`` for one trajectory (T,3)."""
     x = traj.clone().requires_grad_(True)
-    out = check_output(_call(fn, stage, name, source, keypoints, x, "probing"), stage, name)
+    what = "for a single particle" if one_particle else ""
+    out = _call(fn, stage, name, source, keypoints, particle_batch(x) if one_particle else x,
+                "probing one particle" if one_particle else "probing")
+    out = check_output(out, stage, name, what)
     if not out.requires_grad:
         raise ProgramRejected("contract", f"{name}'s reward does not depend differentiably on "
                               "action_sequence (no gradient); compute it from action_sequence "
@@ -203,11 +212,12 @@ def probe_stage(fn: Callable, stage: int, name: str, source: str | None, num_key
                                   "same input differ (random numbers are not allowed in a "
                                   "reward).", stage=stage)
         any_grad = any_grad or bool((grad != 0).any())
-        raw = []
+        raw, raw_grads = [], []
         for b in range(traj.shape[0]):
-            value = _call(fn, stage, name, source, keypoints, particle_batch(traj[b]),
-                          "probing one particle")
-            raw.append(check_output(value, stage, name, "for a single particle").detach())
+            value, grad_b = _value_and_grad(fn, stage, name, source, keypoints,
+                                            traj[b], one_particle=True)
+            raw.append(value)
+            raw_grads.append(grad_b)
         raw = torch.stack(raw)
         form = _combination(out, raw, cfg)
         if form is None:
@@ -216,6 +226,14 @@ def probe_stage(fn: Callable, stage: int, name: str, source: str | None, num_key
                 f"trajectories ({out.item():.6g}) is neither the mean ({raw.mean().item():.6g}) "
                 "nor the sum of its per-trajectory values. Compute one reward per trajectory, "
                 "shape (B,), and return reward.mean().", stage=stage)
+        expected = torch.stack(raw_grads) * FORM_SCALE[form] / (
+            traj.shape[0] if form == "mean" else 1)
+        if (grad - expected).abs().max() > 1e-3 * expected.abs().max() + cfg.atol:
+            raise ProgramRejected(
+                "contract", f"{name} is not the same function at every batch size: the "
+                "gradient of its batch value is not the gradient of its per-trajectory "
+                "values (does it branch on action_sequence.shape[0]?). Compute the same "
+                "reward for every trajectory and return reward.mean().", stage=stage)
         if scene == 0:
             per_particle = (raw * FORM_SCALE[form]).tolist()
             result = StageProbe(float(out), float(grad.norm()), form, per_particle)

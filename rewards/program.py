@@ -12,6 +12,25 @@ Validation happens in three layers (see DESIGN.md and the modules named here):
 3. ``rewards.graph``: the worker traces each stage into ATen ops and returns a plain-data
    graph; this process rebuilds it from its own op table and replays it with autograd.
 
+Before accepting, this process replays every stage graph itself (``_check_in_parent``): on the
+worker's first probe scene it must give the values the worker measured, and at batch sizes 1,
+3 and the deployment batch ``SandboxConfig.deployment_batch`` (20, Table 2) the cached batched
+path must equal the vmap path, be finite, have a gradient somewhere, and one reward+gradient
+call at the deployment batch must take at most ``SandboxConfig.max_reward_ms``.
+
+Parent-side bound. For an accepted program, one ``reward`` call at batch B creates at most
+B * ``GraphLimits.max_total_elements`` tensor elements per stage (1e6 per particle by default:
+at B = 20 and float32, 80 MB; with the gradient's buffers of the same sizes at most twice
+that), costs at most B * ``GraphLimits.max_work`` FLOP-equivalents forward (5e6 per particle,
+1e8 at B = 20; backward is a small multiple of it), and dispatches at most
+``GraphLimits.max_nodes`` ops per particle graph. All of it is measured on the meta device
+from shapes alone before anything runs (``rewards.graph``); ``RewardProgram.costs`` holds what
+each stage measured, including the timed call.
+
+``compile_program`` raises only ``ProgramRejected`` for anything a program can cause (and
+ValueError/TypeError for bad arguments); a failure of the replay in this process is a
+rejection, never a crash of the caller.
+
 The generated source is never executed in this process, unless ``trust=True`` (the CLI's
 ``--trust-generated-code``), which skips layers 2-3 and runs the stage functions here directly;
 it is meant for programs a user wrote, is off by default and logs a warning every time.
@@ -36,11 +55,12 @@ from collections.abc import Callable
 import torch
 
 from rewards.errors import REASONS, ProgramRejected
-from rewards.graph import GraphError, GraphLimits, GraphTooLarge, ReplayGraph
+from rewards.graph import GraphError, GraphLimits, ReplayGraph, graph_rejection
 from rewards.probe import (
     FORM_SCALE,
     ProbeConfig,
     StageProbe,
+    is_memory_error,
     particle_batch,
     per_particle_direct,
     probe_scenes,
@@ -62,12 +82,14 @@ class RewardProgram:
     Sandboxed programs replay traced graphs (``trusted`` False); trusted ones call the stage
     functions directly. ``probes[i]`` holds what validation measured for stage i+1 on the first
     probe scene; ``isolation`` the worker's isolation report (None when trusted);
-    ``validation_seconds`` the wall time of compile_program.
+    ``validation_seconds`` the wall time of compile_program; ``costs[i]`` what the parent
+    measured for stage i+1 (``nodes``, ``elements`` and ``work`` per particle, ``reward_ms``
+    of one reward+gradient call at ``batch``; empty when trusted or rebuilt from data).
     """
 
     def __init__(self, source: str, num_keypoints: int, horizon: int, stages: list,
                  probes: list[StageProbe], *, trusted: bool, isolation: dict | None = None,
-                 validation_seconds: float = 0.0):
+                 validation_seconds: float = 0.0, costs: list[dict] | None = None):
         self.source = source
         self.num_keypoints = num_keypoints
         self.horizon = horizon
@@ -76,6 +98,7 @@ class RewardProgram:
         self.trusted = trusted
         self.isolation = isolation
         self.validation_seconds = validation_seconds
+        self.costs = costs or []
 
     @property
     def num_stages(self) -> int:
@@ -202,17 +225,11 @@ def compile_program(source: str, num_keypoints: int, horizon: int, trust: bool =
         from rewards.pool import default_pool
         pool = default_pool()
     answer = pool.validate(source, num_keypoints, horizon)
-    stages, probes = [], []
+    stages, probes, costs = [], [], []
     for item in answer["stages"]:
-        index = item["stage"]
-        try:
-            graph = ReplayGraph.from_dict(item["graph"], pool.config.graph)
-        except GraphTooLarge as exc:
-            raise ProgramRejected("resource", f"stage {index}: {exc}", stage=index) from None
-        except GraphError as exc:
-            raise ProgramRejected("forbidden", f"stage {index}: {exc}", stage=index) from None
-        probe = StageProbe(**item["probe"])
-        _cross_check(graph, probe, index, num_keypoints, horizon, pool.config.probe)
+        index, graph, probe = _parse_stage(item, pool.config.graph)
+        costs.append(_check_in_parent(graph, probe, index, num_keypoints, horizon,
+                                      pool.config))
         stages.append(graph)
         probes.append(probe)
     if len(stages) != checked.num_stages:
@@ -220,21 +237,101 @@ def compile_program(source: str, num_keypoints: int, horizon: int, trust: bool =
                               f"program declares {checked.num_stages}")
     program = RewardProgram(source, num_keypoints, horizon, stages, probes, trusted=False,
                             isolation=pool.isolation_report,
-                            validation_seconds=time.perf_counter() - started)
+                            validation_seconds=time.perf_counter() - started, costs=costs)
     logger.debug("accepted %r in %.3f s", program, program.validation_seconds)
     return program
 
 
-def _cross_check(graph: ReplayGraph, probe: StageProbe, index: int, num_keypoints: int,
-                 horizon: int, cfg: ProbeConfig) -> None:
-    """Replay on the worker's first probe scene; the values must match what it reported."""
-    keypoints, traj = probe_scenes(num_keypoints, horizon, cfg)[0]
+def _parse_stage(item: dict, limits: GraphLimits) -> tuple[int, ReplayGraph, StageProbe]:
+    """(stage number, validated graph, probe) from one stage of the worker's answer."""
+    try:
+        index = int(item["stage"])
+        probe = StageProbe(**item["probe"])
+        description = item["graph"]
+    except (KeyError, TypeError, ValueError) as exc:
+        raise ProgramRejected("runtime", f"the sandbox worker sent a malformed stage: {exc}") \
+            from None
+    try:
+        return index, ReplayGraph.from_dict(description, limits), probe
+    except GraphError as exc:
+        raise graph_rejection(exc, index, f"stage {index}") from None
+
+
+def _check_in_parent(graph: ReplayGraph, probe: StageProbe, index: int, num_keypoints: int,
+                     horizon: int, config) -> dict:
+    """Replay a stage here before accepting it (see the module docstring); return its costs.
+
+    Every failure is a ProgramRejected: ``contract`` (values differ from the worker's, from
+    the vmap path, not finite, zero gradient), ``resource`` (too slow, out of memory),
+    ``runtime`` (the replay raised).
+    """
+    name = f"stage {index}"
+    batch = config.deployment_batch
+    try:
+        keypoints, traj = probe_scenes(num_keypoints, horizon, config.probe)[0]
+        with torch.no_grad():
+            mine = graph.per_particle_vmap(keypoints, traj)
+        theirs = torch.tensor(probe.per_particle, dtype=mine.dtype)
+        if mine.shape != theirs.shape or not torch.allclose(mine, theirs, rtol=1e-4, atol=1e-6):
+            raise ProgramRejected("contract", f"{name}: the replayed graph disagrees with "
+                                  "the values the sandbox measured.", stage=index)
+        deploy = ProbeConfig(batch=max(batch, 2), scenes=config.probe.scenes,
+                             seed=config.probe.seed + 1)
+        any_grad = False
+        for keypoints, traj in probe_scenes(num_keypoints, horizon, deploy):
+            for size in sorted({1, 3, batch}):
+                any_grad |= _check_batch(graph, keypoints, traj[:size], name, index)
+        if not any_grad:
+            raise ProgramRejected("contract", f"{name}: the replayed graph's gradient is zero "
+                                  f"on every trajectory at batch sizes 1, 3 and {batch}, so "
+                                  "it cannot steer.", stage=index)
+        reward_ms = _time_call(graph, keypoints, traj[:batch])
+    except ProgramRejected:
+        raise
+    except Exception as exc:  # noqa: BLE001 - whatever the replay raised, reject cleanly
+        reason = "resource" if is_memory_error(exc) else "runtime"
+        raise ProgramRejected(reason, f"{name}: replaying its traced graph in this process "
+                              f"failed: {type(exc).__name__}: {str(exc)[:300]}",
+                              stage=index) from None
+    if reward_ms > config.max_reward_ms:
+        raise ProgramRejected("resource", f"{name}: one reward+gradient call at batch {batch} "
+                              f"takes {reward_ms:.0f} ms here, more than the limit of "
+                              f"{config.max_reward_ms:g} ms; use fewer and smaller tensor "
+                              "operations.", stage=index)
+    cost = graph.cost
+    return {"nodes": cost.nodes, "elements": cost.elements, "work": cost.work,
+            "batch": batch, "reward_ms": reward_ms}
+
+
+def _check_batch(graph: ReplayGraph, keypoints: torch.Tensor, traj: torch.Tensor, name: str,
+                 index: int) -> bool:
+    """The batched path at this batch size: finite, equal to vmap; True if a gradient is
+    nonzero."""
+    x = traj.clone().requires_grad_(True)
+    rewards = graph.per_particle(keypoints, x)
+    (grad,) = torch.autograd.grad(rewards.sum(), x)
     with torch.no_grad():
-        mine = graph.per_particle_vmap(keypoints, traj)
-    theirs = torch.tensor(probe.per_particle, dtype=mine.dtype)
-    if mine.shape != theirs.shape or not torch.allclose(mine, theirs, rtol=1e-4, atol=1e-6):
-        raise ProgramRejected("contract", f"stage {index}: the replayed graph disagrees with "
-                              "the values the sandbox measured.", stage=index)
+        reference = graph.per_particle_vmap(keypoints, traj)
+    if not (torch.isfinite(rewards).all() and torch.isfinite(grad).all()):
+        raise ProgramRejected("contract", f"{name}: the replayed graph gives a non-finite "
+                              f"reward or gradient at batch {traj.shape[0]}; guard divisions, "
+                              "logs and square roots with a small epsilon.", stage=index)
+    if not torch.allclose(rewards.detach(), reference, rtol=1e-5, atol=1e-6):
+        raise ProgramRejected("contract", f"{name}: the batched replay disagrees with the "
+                              f"per-particle replay at batch {traj.shape[0]}.", stage=index)
+    return bool((grad != 0).any())
+
+
+def _time_call(graph: ReplayGraph, keypoints: torch.Tensor, traj: torch.Tensor,
+               repeats: int = 3) -> float:
+    """Fastest of ``repeats`` reward+gradient calls, in milliseconds (the graph is warm)."""
+    best = float("inf")
+    for _ in range(repeats):
+        x = traj.clone().requires_grad_(True)
+        start = time.perf_counter()
+        torch.autograd.grad(graph.per_particle(keypoints, x).sum(), x)
+        best = min(best, 1e3 * (time.perf_counter() - start))
+    return best
 
 
 def _compile_trusted(checked, num_keypoints: int, horizon: int, cfg: ProbeConfig,

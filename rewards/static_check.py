@@ -15,7 +15,17 @@ when:
 - every other attribute is an allowed tensor method or property (no ``_``-prefixed attribute,
   no ``item``/``numpy``/``tolist``/``backward``/...), no in-place method (trailing ``_``),
   no assignment to attributes or subscripts, no ``out=`` or ``**kwargs`` arguments;
-- string constants appear only as docstrings or as a plain ``torch.einsum`` equation.
+- string constants appear only as docstrings or as a plain ``torch.einsum`` equation;
+- names follow Python's scopes: a comprehension's variable exists only inside it, and no
+  builtin or ``torch`` may be rebound; no nested ``def``;
+- ``out``/``inplace`` cannot be passed positionally either (``POSITIONAL_LIMITS``), and a
+  device is never a literal: ``device=`` and ``.to(...)`` take ``x.device``/``x.dtype`` or a
+  ``torch.<dtype>`` only (``device=0`` would mean CUDA without saying so).
+
+Constant folding of integer expressions stops as soon as a value passes ``max_int``, so no
+literal arithmetic can make the gate itself slow or crash. ``compile_checked`` gives the
+program a ``torch`` that holds only ``TORCH_PATHS``, whose ``torch.tensor``/``torch.as_tensor``
+refuse tensor data (they would copy values outside the tracer and freeze them into the graph).
 
 ``check_source`` returns a ``CheckedProgram`` whose tree has augmented assignments rewritten
 out-of-place (``x += y`` becomes ``x = x + y``, so no tensor is modified in place), or raises
@@ -69,7 +79,7 @@ gather index_select squeeze unsqueeze reshape view view_as reshape_as flatten tr
 flip diff expand expand_as repeat repeat_interleave unbind split chunk narrow roll movedim
 float double long int bool half to contiguous clone detach masked_fill where relu
 logical_and logical_or logical_not gt lt ge le eq ne isfinite isnan nan_to_num lerp erf
-reciprocal remainder fmod hypot new_zeros new_ones new_full new_tensor zeros_like ones_like
+reciprocal remainder fmod hypot new_zeros new_ones new_full zeros_like ones_like
 is_floating_point values indices
 """.split())
 
@@ -101,10 +111,22 @@ LEAVES_GRAPH = {
     "format": "formats strings",
     "cuda": "moves to a device the program should not choose",
     "cpu": "moves to a device the program should not choose",
+    "new_tensor": "copies values outside the traced graph (use torch.stack, or torch.tensor "
+                  "of number literals)",
 }
 
+# Most positional arguments of the allowed Python-level torch functions whose later positional
+# slots are ``out``, ``inplace`` or deprecated flags (the C++ ones take those by keyword only).
+POSITIONAL_LIMITS = {
+    "norm": 4, "nn.functional.normalize": 4, "nn.functional.relu": 1,
+    "nn.functional.softmax": 2, "nn.functional.log_softmax": 2,
+    "nn.functional.mse_loss": 2, "nn.functional.smooth_l1_loss": 2,
+}
+# Calls whose positional arguments may only be a dtype or a device (``.to(0)`` means cuda:0).
+DTYPE_OR_DEVICE_ONLY = frozenset({"to"})
+
 ALLOWED_NODES = (
-    ast.Module, ast.FunctionDef, ast.arguments, ast.arg, ast.Return, ast.Assign, ast.AugAssign,
+    ast.Return, ast.Assign, ast.AugAssign,
     ast.Expr, ast.If, ast.For, ast.Break, ast.Continue, ast.Pass, ast.BoolOp, ast.And, ast.Or,
     ast.BinOp, ast.Add, ast.Sub, ast.Mult, ast.Div, ast.FloorDiv, ast.Mod, ast.Pow, ast.MatMult,
     ast.BitAnd, ast.BitOr, ast.BitXor, ast.Invert,
@@ -320,10 +342,8 @@ class _FunctionChecker:
         self.stage = stage
         self.limits = limits
         self.params = {a.arg for a in fn.args.args}
-        self.locals = set()
-        for node in ast.walk(fn):
-            if isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
-                self.locals.add(node.id)
+        self.locals = _function_locals(fn)
+        self.scopes: list[set[str]] = []  # variables of the comprehensions being visited
 
     def fail(self, reason: str, message: str, node: ast.AST):
         reject(reason, f"{self.fn.name}: {message}", node, stage=self.stage)
@@ -369,17 +389,35 @@ class _FunctionChecker:
         for stmt in node.body:
             self.visit(stmt)
 
-    def visit_comprehension(self, node: ast.comprehension) -> None:
-        if node.is_async:
-            self.fail("forbidden", "async comprehensions are not allowed.", node.target)
-        self._check_target(node.target)
-        self.visit(node.iter)
-        for cond in node.ifs:
-            self.visit(cond)
+    def visit_ListComp(self, node: ast.ListComp) -> None:
+        """Python's scoping: the first iterable is read outside the comprehension, every
+        target is local to it, and the element sees all of them."""
+        scope: set[str] = set()
+        for i, gen in enumerate(node.generators):
+            if gen.is_async:
+                self.fail("forbidden", "async comprehensions are not allowed.", gen.target)
+            if i:
+                self.scopes.append(scope)
+            self.visit(gen.iter)
+            if i:
+                self.scopes.pop()
+            self._check_target(gen.target)
+            scope |= _stored_names(gen.target)
+            self.scopes.append(scope)
+            for cond in gen.ifs:
+                self.visit(cond)
+            self.scopes.pop()
+        self.scopes.append(scope)
+        self.visit(node.elt)
+        self.scopes.pop()
 
     def _check_target(self, target: ast.AST, augmented: bool = False) -> None:
         if isinstance(target, ast.Name):
             self._check_identifier(target.id, target)
+            if target.id in BUILTINS or target.id == "torch":
+                self.fail("forbidden", f"{target.id!r} cannot be rebound: it names "
+                          f"{'the torch module' if target.id == 'torch' else 'a builtin'}; "
+                          "pick another variable name.", target)
             return
         if isinstance(target, (ast.Tuple, ast.List)) and not augmented:
             for elt in target.elts:
@@ -406,7 +444,8 @@ class _FunctionChecker:
         if name == "torch":
             self.fail("forbidden", "`torch` may only be used as torch.<function>, e.g. "
                       "torch.norm(x, dim=-1); it cannot be stored or passed around.", node)
-        if name in self.params or name in self.locals or name in BUILTINS:
+        if name in self.params or name in self.locals or name in BUILTINS \
+                or any(name in scope for scope in self.scopes):
             return
         self.fail("forbidden", f"name {name!r} is not available; a stage may use its two "
                   "parameters, its own local variables, torch.<function> and the builtins "
@@ -450,7 +489,16 @@ class _FunctionChecker:
             self.fail("forbidden", "only torch functions, tensor methods and allowed builtins "
                       "may be called.", func)
         self.visit(func)
-        is_einsum = _torch_path(func) == "einsum"
+        path = _torch_path(func)
+        limit = POSITIONAL_LIMITS.get(path)
+        if limit is not None and len(node.args) > limit:
+            self.fail("forbidden", f"torch.{path} takes at most {limit} positional arguments "
+                      "here (a later one would be out= or inplace=); pass options by "
+                      "keyword.", node.args[limit])
+        if isinstance(func, ast.Attribute) and path is None and func.attr in DTYPE_OR_DEVICE_ONLY:
+            for arg in node.args:
+                self._check_dtype_or_device(arg)
+        is_einsum = path == "einsum"
         for i, arg in enumerate(node.args):
             if is_einsum and i == 0 and isinstance(arg, ast.Constant) \
                     and isinstance(arg.value, str):
@@ -468,7 +516,18 @@ class _FunctionChecker:
             if kw.arg not in KWARGS:
                 self.fail("forbidden", f"keyword argument {kw.arg}= is not on the allowlist.",
                           kw.value)
+            if kw.arg == "device":
+                self._check_dtype_or_device(kw.value)
             self.visit(kw.value)
+
+    def _check_dtype_or_device(self, node: ast.AST) -> None:
+        """A device or dtype argument: ``x.device``, ``x.dtype`` or ``torch.<dtype>``."""
+        if isinstance(node, ast.Attribute) and (node.attr in ("device", "dtype")
+                                                or _torch_path(node) is not None):
+            return
+        self.fail("forbidden", "a device or dtype must be written as x.device, x.dtype or "
+                  "torch.float32 (a number or a string would pick a device, e.g. device=0 "
+                  "is cuda:0): use .to(dtype=x.dtype, device=x.device).", node)
 
     def visit_Constant(self, node: ast.Constant) -> None:
         value = node.value
@@ -478,17 +537,16 @@ class _FunctionChecker:
         if isinstance(value, complex):
             self.fail("forbidden", "complex numbers are not allowed.", node)
         if type(value) is int and abs(value) > self.limits.max_int:
-            self.fail("resource", f"integer literal {value} exceeds {self.limits.max_int}.",
-                      node)
+            self.fail("resource", f"integer literal {_short(node)} exceeds "
+                      f"{self.limits.max_int}.", node)
 
     def visit_BinOp(self, node: ast.BinOp) -> None:
         if isinstance(node.op, ast.Pow) and isinstance(node.right, ast.Constant) \
                 and isinstance(node.right.value, (int, float)) and abs(node.right.value) > 64:
-            self.fail("resource", f"exponent {node.right.value} is too large (limit 64).", node)
-        value = _fold_int(node)
-        if value is not None and abs(value) > self.limits.max_int:
-            self.fail("resource", f"integer constant expression {ast.unparse(node)} = "
-                      f"{value:.3g} exceeds {self.limits.max_int}.", node)
+            self.fail("resource", f"exponent {_short(node.right)} is too large (limit 64).", node)
+        if _fold_int(node, self.limits.max_int) is _TOO_BIG:
+            self.fail("resource", f"integer constant expression {_short(node)} exceeds "
+                      f"{self.limits.max_int}.", node)
         self.generic(node)
 
     def generic(self, node: ast.AST) -> None:
@@ -496,31 +554,74 @@ class _FunctionChecker:
             self.visit(child)
 
 
-def _fold_int(node: ast.AST) -> int | None:
-    """The value of an integer-literal expression (+ - * ** //, unary -), else None."""
+_TOO_BIG = object()  # _fold_int's marker for a value past the limit
+
+
+def _fold_int(node: ast.AST, limit: int):
+    """The value of an integer-literal expression (+ - * ** //, unary -), None when it is not
+    one, or ``_TOO_BIG`` as soon as any partial value exceeds ``limit`` (so folding never
+    builds a huge integer: ``limit`` is at most a few hundred bits)."""
     if isinstance(node, ast.Constant):
-        return node.value if type(node.value) is int else None
+        if type(node.value) is not int:
+            return None
+        return _TOO_BIG if abs(node.value) > limit else node.value
     if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub):
-        inner = _fold_int(node.operand)
-        return None if inner is None else -inner
+        inner = _fold_int(node.operand, limit)
+        return inner if inner is None or inner is _TOO_BIG else -inner
     if not isinstance(node, ast.BinOp):
         return None
-    left, right = _fold_int(node.left), _fold_int(node.right)
+    left, right = _fold_int(node.left, limit), _fold_int(node.right, limit)
+    if left is _TOO_BIG or right is _TOO_BIG:
+        return _TOO_BIG
     if left is None or right is None:
         return None
     if isinstance(node.op, ast.Add):
-        return left + right
-    if isinstance(node.op, ast.Sub):
-        return left - right
-    if isinstance(node.op, ast.Mult):
-        return left * right
-    if isinstance(node.op, ast.FloorDiv):
-        return left // right if right else None
-    if isinstance(node.op, ast.Pow):
-        if right < 0 or right > 64 or abs(left) > 10**9:
-            return None  # an exponent > 64 is rejected on its own; huge bases fold no further
-        return left ** right
-    return None
+        value = left + right
+    elif isinstance(node.op, ast.Sub):
+        value = left - right
+    elif isinstance(node.op, ast.Mult):
+        value = left * right
+    elif isinstance(node.op, ast.FloorDiv):
+        value = left // right if right else None
+    elif isinstance(node.op, ast.Pow):
+        if right < 0 or right > 64:
+            return None  # an exponent > 64 is rejected on its own
+        if abs(left) > 1 and right * (abs(left).bit_length() - 1) > limit.bit_length():
+            return _TOO_BIG
+        value = left ** right
+    else:
+        return None
+    if value is not None and abs(value) > limit:
+        return _TOO_BIG
+    return value
+
+
+def _short(node: ast.AST, width: int = 60) -> str:
+    """Source text of a node for a message, cut to ``width`` characters."""
+    try:
+        text = ast.unparse(node)
+    except (ValueError, RecursionError):  # a 4300-digit literal cannot be printed
+        text = "<literal>"
+    return text if len(text) <= width else text[: width - 3] + "..."
+
+
+def _stored_names(target: ast.AST) -> set[str]:
+    return {n.id for n in ast.walk(target) if isinstance(n, ast.Name)}
+
+
+def _function_locals(fn: ast.FunctionDef) -> set[str]:
+    """Names a stage function binds in its own scope (comprehension targets excluded)."""
+    names: set[str] = set()
+    stack = list(fn.body)
+    while stack:
+        node = stack.pop()
+        if isinstance(node, ast.ListComp):
+            stack.append(node.generators[0].iter)  # only this part is evaluated outside
+            continue
+        if isinstance(node, ast.Name) and isinstance(node.ctx, ast.Store):
+            names.add(node.id)
+        stack.extend(ast.iter_child_nodes(node))
+    return names
 
 
 class _AugAssignRewriter(ast.NodeTransformer):
@@ -539,7 +640,7 @@ def compile_checked(checked: CheckedProgram, torch_module) -> dict:
     """Execute the checked module's top level (only ``num_stages`` and ``def``s) and return
     its namespace. Call this only inside the sandbox worker, or with ``trust=True``."""
     code = compile(checked.tree, PROGRAM_FILENAME, "exec", dont_inherit=True)
-    namespace = {"__builtins__": safe_builtins(), "torch": torch_module}
+    namespace = {"__builtins__": safe_builtins(), "torch": program_torch(torch_module)}
     exec(code, namespace)  # noqa: S102 - the tree passed the static gate above
     return namespace
 
@@ -547,3 +648,45 @@ def compile_checked(checked: CheckedProgram, torch_module) -> dict:
 def safe_builtins() -> dict:
     import builtins
     return {name: getattr(builtins, name) for name in BUILTINS}
+
+
+def program_torch(torch_module):
+    """The ``torch`` a program sees: a namespace holding only ``TORCH_PATHS``, with
+    ``tensor``/``as_tensor`` refusing tensor data (see ``_literal_only``)."""
+    from types import SimpleNamespace
+
+    root = SimpleNamespace()
+    for path in sorted(TORCH_PATHS):
+        value, holder, parts = torch_module, root, path.split(".")
+        try:
+            for part in parts:
+                value = getattr(value, part)
+        except AttributeError:
+            continue  # not in this torch version
+        for part in parts[:-1]:
+            if not hasattr(holder, part):
+                setattr(holder, part, SimpleNamespace())
+            holder = getattr(holder, part)
+        if path in ("tensor", "as_tensor"):
+            value = _literal_only(value, path, torch_module.Tensor)
+        setattr(holder, parts[-1], value)
+    return root
+
+
+def _literal_only(factory, name: str, tensor_type):
+    def guarded(data, *args, **kwargs):
+        stack = [data]
+        while stack:
+            item = stack.pop()
+            if isinstance(item, tensor_type):
+                raise ProgramRejected(
+                    "contract", f"torch.{name}() of a tensor value copies it outside the "
+                    "traced graph, so the reward would not follow the trajectory; use the "
+                    "tensor itself, torch.stack([...]) to combine tensors, or torch.tensor of "
+                    "number literals only.")
+            if isinstance(item, (list, tuple)):
+                stack.extend(item)
+        return factory(data, *args, **kwargs)
+
+    guarded.__name__ = name
+    return guarded

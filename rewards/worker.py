@@ -46,7 +46,7 @@ def handle(request: dict, settings) -> dict:
     import torch
 
     from rewards.errors import ProgramRejected
-    from rewards.graph import GraphError, GraphTooLarge, trace_stage
+    from rewards.graph import GraphError, graph_rejection, trace_stage
     from rewards.probe import (
         FORM_SCALE,
         is_memory_error,
@@ -74,20 +74,15 @@ def handle(request: dict, settings) -> dict:
             try:
                 description = trace_stage(fn, keypoints, one, settings.graph,
                                           scale=FORM_SCALE[probe.form])
-            except GraphTooLarge as exc:
-                raise ProgramRejected("resource", f"{name}: traced graph too large: {exc}; a "
-                                      "reward needs few operations on small tensors (no long "
-                                      "Python loops, no huge intermediates).",
-                                      stage=index) from None
             except GraphError as exc:
-                raise ProgramRejected("forbidden", f"{name}: {exc}", stage=index) from None
+                raise graph_rejection(exc, index, name) from None
             except Exception as exc:  # noqa: BLE001 - program code raised while tracing
                 if "_local_scalar_dense" in str(exc) or "data-dependent" in str(exc):
                     raise ProgramRejected(
                         "contract", f"{name} turns a tensor into a Python value (float(), int(), "
-                        "bool(), `if`/`and`/`or` on a tensor, torch.tensor() of tensor elements): "
-                        "the reward would not follow the trajectory. Keep values as tensors and "
-                        "use torch.where and torch.stack.",
+                        "bool(), `if`/`and`/`or`/min()/range() on a tensor, a size or count "
+                        "taken from a tensor): the reward would not follow the trajectory. Keep "
+                        "values as tensors and use torch.where and torch.stack.",
                         stage=index) from None
                 raise rejection_from_exception(exc, index, name, source, "tracing") from None
             _verify_replay(fn, index, name, source, description, probe.form, num_keypoints,
@@ -106,21 +101,20 @@ def handle(request: dict, settings) -> dict:
 
 def _verify_replay(fn, index, name, source, description, form, num_keypoints, horizon,
                    settings):
-    """Replay the description on fresh inputs; it must match direct per-particle execution."""
+    """Replay the description on fresh inputs: it must match direct per-particle execution,
+    and the graph itself must be finite with a gradient that is not zero everywhere."""
     import torch
 
     from rewards.errors import ProgramRejected
-    from rewards.graph import GraphError, GraphTooLarge, ReplayGraph
+    from rewards.graph import GraphError, ReplayGraph, graph_rejection
     from rewards.probe import per_particle_direct, probe_scenes, rejection_from_exception
 
     try:
         graph = ReplayGraph.from_dict(description, settings.graph)
-    except GraphTooLarge as exc:
-        raise ProgramRejected("resource", f"{name}: traced graph too large: {exc}",
-                              stage=index) from None
     except GraphError as exc:
-        raise ProgramRejected("forbidden", f"{name}: {exc}", stage=index) from None
+        raise graph_rejection(exc, index, name) from None
     scenes = probe_scenes(num_keypoints, horizon, settings.probe, seed_offset=7919)
+    any_grad = False
     for keypoints, traj in scenes:
         x = traj.clone().requires_grad_(True)
         try:
@@ -136,6 +130,11 @@ def _verify_replay(fn, index, name, source, description, form, num_keypoints, ho
         except Exception as exc:  # noqa: BLE001
             raise rejection_from_exception(exc, index, name, source,
                                            "replaying its traced graph per particle") from None
+        if not (torch.isfinite(replay).all() and torch.isfinite(g_replay).all()):
+            raise ProgramRejected("contract", f"{name}: its traced graph gives a non-finite "
+                                  "reward or gradient on new inputs; guard divisions, logs and "
+                                  "square roots with a small epsilon.", stage=index)
+        any_grad = any_grad or bool((g_replay != 0).any())
         if not (torch.allclose(replay, direct, rtol=1e-5, atol=1e-6)
                 and torch.allclose(g_replay, g_direct, rtol=1e-5, atol=1e-6)):
             raise ProgramRejected(
@@ -143,6 +142,9 @@ def _verify_replay(fn, index, name, source, description, form, num_keypoints, ho
                 "inputs (max reward difference "
                 f"{(replay - direct).abs().max().item():.3g}); the result must follow from "
                 "tensor operations on the inputs alone.", stage=index)
+    if not any_grad:
+        raise ProgramRejected("contract", f"{name}: its traced graph has a zero gradient on "
+                              "every new probe trajectory, so it cannot steer.", stage=index)
 
 
 def main(argv: list[str]) -> int:
