@@ -1,6 +1,6 @@
 """``vls bench base``: what the frozen base policies do alone (valid behavior, named success,
 chosen targets) and, with ``--latency``, their unsteered chunk time; the episode work is
-``vls.policies.evaluate_base``'s."""
+``vls.evaluation.base_policy``'s."""
 
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from sim import make_env
-    from vls.policies import evaluate_base as base
+    from vls.evaluation import base_policy as base
     from vls.policies import load_policy
 
     if args.episodes < 1 or args.threads < 1:
@@ -70,7 +70,7 @@ def run(args: argparse.Namespace) -> int:
     report = {"rows": rows, "latency": latency, "seed": args.seed, "episodes": args.episodes,
               "device": f"cpu ({platform.processor() or platform.machine()}, {args.threads} thread(s))"}
     (out / "base_eval.json").write_text(json.dumps(report, indent=2, default=str) + "\n")
-    text = base._table(summary_rows)
+    text = base.format_table(summary_rows)
     if latency:
         text += "\n\n| policy | B | steps | unsteered ms |\n|---|---|---|---|\n" + "\n".join(
             f"| {r['policy']} | {r['B']} | {r['steps']} | {r['unsteered_ms']:.1f} |" for r in latency)
