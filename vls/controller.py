@@ -2,7 +2,9 @@
 
 After every executed chunk the runner reports the chunk's reward under the current stage's
 program (the final-denoising-step reward of the chosen particle, ``SteeringResult.reward``) and
-the gripper state; the controller returns the λ and the stage for the next chunk.
+the gripper state; the controller returns the guidance weight and the stage for the next chunk.
+The weight is unitless, ``w ∈ [0, 1]``; the sampler owns the scale and guides with
+``λ = w · λ_max`` (``steer(guidance_weight=w)``, ``SteeringConfig.lambda_max``).
 
 Normalized stage reward (progress). Reward programs return values ``≤ 0`` that approach 0 as
 the stage succeeds. With ``R_base`` the reward of the first chunk of the stage (Eq. 8's
@@ -15,7 +17,7 @@ so ``ρ = 0`` at the start of a stage (or when it got worse) and ``ρ → 1`` as
 
 Adaptive guidance (Eq. 8 with Table 2's slope and offset)::
 
-    λ_t = λ_max · sigmoid(slope · (offset - ρ_t))
+    w_t = sigmoid(slope · (offset - ρ_t)),        λ_t = w_t · λ_max (in the sampler)
 
 Eq. 8 as printed, ``λ_max · sigmoid(1 - R_t / R_base) = λ_max · sigmoid(ρ_t)``, would *grow*
 towards completion and only span ``[0.5, 0.73] · λ_max``, contradicting the text ("strong
@@ -23,7 +25,7 @@ steering when coarse correction is needed, progressively yields to π* near stag
 Table 2's slope 25 and offset 0.8 fix both: at ``ρ = 0`` λ is ``0.999999998 · λ_max``; it halves
 at ``ρ = offset = 0.8`` -- exactly the upper switching threshold, where the VLM is asked whether
 the stage is done -- and falls to ``0.0067 · λ_max`` at ``ρ = 1``. It is monotone decreasing in
-progress. The first chunk of a stage uses ``λ_max · sigmoid(slope · offset)``, i.e. full strength.
+progress. The first chunk of a stage uses ``w = sigmoid(slope · offset)``, i.e. full strength.
 
 Stage switching (Eq. 9 as a Schmitt trigger on ``ρ``, Appendix B.3): a latch that goes *high*
 when ``ρ > r_high`` and back *low* only when ``ρ < r_low``; each flip is a trigger
@@ -46,7 +48,7 @@ progress still counts from the stage's start (re-baselined on a chunk already ne
 ρ would be noise and hold a carried object's release back). Anywhere else (a grasp retried
 after a gripper event, a return to another stage) it re-baselines on the next chunk and
 resets the latch: the new attempt counts from where the arm is now. *maintain* keeps
-everything. ``guidance_on = False`` makes λ = 0.
+everything. ``guidance_on = False`` makes the weight 0.
 A *reinforce* on a gripper trigger (a grasp that closed on nothing, an object lost) also asks
 the next chunks to open the gripper (``reopen``) until it is seen open, so the grasp is retried
 (the runner commands the gripper open for those chunks, ``RunConfig.open_on_retry``).
@@ -60,18 +62,20 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any, Literal
 
+from rewards.vlm.schema import ACTIONS, TRIGGERS, StageDecision
+
 logger = logging.getLogger(__name__)
 
 Switching = Literal["schmitt", "single"]
-TRIGGERS = ("reward_high", "reward_low", "gripper", "object_lost")
-ACTIONS = ("advance", "maintain", "reinforce")
+__all__ = ["ACTIONS", "TRIGGERS", "ControllerConfig", "StageController", "StageDecision",
+           "StageQuery", "adaptive_weight", "as_decision", "normalized_progress"]
 
 
 @dataclass
 class ControllerConfig:
     """Options of ``StageController`` (Table 2 rows in ``configs/steering/*.yaml``).
 
-    adaptive: Eq. 8 on; off = λ_max on every chunk (the ``vls-fixed-lambda`` ablation).
+    adaptive: Eq. 8 on; off = weight 1 (λ_max) on every chunk (the ``vls-fixed-lambda`` ablation).
     slope, offset: of Eq. 8 as written in the module docstring (Table 2: 25, 0.8).
     switching: "schmitt" (Eq. 9 with hysteresis) or "single" (``vls-single-threshold``).
     r_high, r_low: Schmitt thresholds on the normalized reward (Table 2: 0.8 / 0.6).
@@ -135,10 +139,11 @@ def normalized_progress(reward: float, base: float) -> float:
     return min(max(1.0 - reward / base, 0.0), 1.0)
 
 
-def adaptive_lambda(progress: float, lambda_max: float, slope: float, offset: float) -> float:
-    """Eq. 8 as used here: ``λ_max · sigmoid(slope · (offset - ρ))``; decreasing in ``ρ``."""
+def adaptive_weight(progress: float, slope: float, offset: float) -> float:
+    """Eq. 8 as used here, unitless: ``sigmoid(slope · (offset - ρ))`` in (0, 1), decreasing in
+    ``ρ``; the sampler multiplies it by λ_max."""
     z = slope * (offset - progress)
-    return lambda_max / (1.0 + math.exp(-z)) if z >= 0 else lambda_max * math.exp(z) / (1.0 + math.exp(z))
+    return 1.0 / (1.0 + math.exp(-z)) if z >= 0 else math.exp(z) / (1.0 + math.exp(z))
 
 
 @dataclass
@@ -168,25 +173,10 @@ class StageQuery:
     queries_used: int
 
 
-@dataclass
-class StageDecision:
-    """A stage decision: ``action`` advance|maintain|reinforce, ``guidance_on``, optionally the
-    ``stage`` (1..S) the next chunk works on, ``done`` (every stage complete), ``evidence``."""
-
-    action: str
-    guidance_on: bool = True
-    stage: int | None = None
-    done: bool = False
-    evidence: str = ""
-
-    def __post_init__(self) -> None:
-        if self.action not in ACTIONS:
-            raise ValueError(f"StageDecision.action {self.action!r} is not one of {ACTIONS}")
-
-
-def as_decision(answer: Any) -> StageDecision:
-    """Accept a ``StageDecision`` of this module or of ``rewards.vlm``, or a dict with the same
-    keys (``action``, ``guidance_on``, optional ``stage``, ``done``, ``evidence``)."""
+def as_decision(answer: Any, current_stage: int = 1) -> StageDecision:
+    """Accept a ``rewards.vlm.StageDecision``, or a dict / object with the same keys (``action``,
+    ``guidance_on``, optional ``stage``, ``done``, ``evidence``). A missing ``stage`` is the one
+    the action implies from ``current_stage``: the next one for *advance*, the same otherwise."""
     if isinstance(answer, StageDecision):
         return answer
     get = answer.get if isinstance(answer, dict) else (lambda k, d=None: getattr(answer, k, d))
@@ -194,9 +184,11 @@ def as_decision(answer: Any) -> StageDecision:
     if action is None:
         raise ValueError(f"stage decision {answer!r} has no 'action'")
     stage = get("stage")
+    if stage is None:
+        stage = current_stage + 1 if action == "advance" else current_stage
     return StageDecision(
-        action=str(action), guidance_on=bool(get("guidance_on", True)),
-        stage=None if stage is None else int(stage), done=bool(get("done", False)),
+        action=str(action), stage=int(stage), guidance_on=bool(get("guidance_on", True)),
+        raw=str(get("raw", "") or ""), done=bool(get("done", False)),
         evidence=str(get("evidence", "") or ""),
     )
 
@@ -207,26 +199,23 @@ StageQueryFn = Callable[[StageQuery], Any]
 class StageController:
     """Per-episode state of Eq. 8 / Eq. 9. Use::
 
-        ctrl = StageController(cfg, num_stages=prog.num_stages, lambda_max=steer_cfg.lambda_max,
+        ctrl = StageController(cfg, num_stages=prog.num_stages,
                                stage_query=ask_vlm)        # ask_vlm(StageQuery) -> decision
         while running:
-            res = steer(..., lam=ctrl.lam, ...)            # reward of stage ctrl.stage
+            res = steer(..., guidance_weight=ctrl.guidance_weight, ...)  # stage ctrl.stage
             execute(res.chunk)
             ctrl.observe(res.reward, gripper=obs["gripper"][0])
 
-    ``stage`` is 1..S while working and 0 once every stage is done; ``lam`` is 0 when guidance
-    is off. ``trace`` holds one JSON-ready dict per observed chunk.
+    ``stage`` is 1..S while working and 0 once every stage is done; ``guidance_weight`` is in
+    [0, 1], 0 when guidance is off. ``trace`` holds one JSON-ready dict per observed chunk.
     """
 
     def __init__(
-        self, cfg: ControllerConfig, num_stages: int, *, lambda_max: float,
-        stage_query: StageQueryFn | None = None,
+        self, cfg: ControllerConfig, num_stages: int, *, stage_query: StageQueryFn | None = None,
     ) -> None:
         if num_stages < 1:
             raise ValueError(f"num_stages must be >= 1, got {num_stages}")
-        if lambda_max < 0:
-            raise ValueError(f"lambda_max must be >= 0, got {lambda_max}")
-        self.cfg, self.num_stages, self.lambda_max = cfg, num_stages, float(lambda_max)
+        self.cfg, self.num_stages = cfg, num_stages
         self.stage_query = stage_query
         self.stage = 1
         self.guidance_on = True
@@ -250,15 +239,16 @@ class StageController:
         return self._progress
 
     @property
-    def lam(self) -> float:
-        """λ for the next chunk: 0 when guidance is off or all stages are done; λ_max when not
-        adaptive; Eq. 8 of the last progress otherwise (full strength at a stage's start)."""
+    def guidance_weight(self) -> float:
+        """Unitless guidance weight ``w ∈ [0, 1]`` for the next chunk (the sampler guides with
+        ``w · λ_max``): 0 when guidance is off or all stages are done; 1 when not adaptive;
+        Eq. 8 of the last progress otherwise (full strength at a stage's start)."""
         if not self.guidance_on or self.done:
             return 0.0
         if not self.cfg.adaptive:
-            return self.lambda_max
+            return 1.0
         rho = 0.0 if self._progress is None else self._progress
-        return adaptive_lambda(rho, self.lambda_max, self.cfg.slope, self.cfg.offset)
+        return adaptive_weight(rho, self.cfg.slope, self.cfg.offset)
 
     @property
     def keep_closed(self) -> bool:
@@ -293,7 +283,7 @@ class StageController:
 
         Returns the decision taken when a trigger fired, else None.
         """
-        lam_used, stage_before = self.lam, self.stage
+        weight_used, stage_before = self.guidance_weight, self.stage
         reward = None if reward is None or not math.isfinite(float(reward)) else float(reward)
         triggers: list[tuple[str, str]] = []
         if gripper is not None:
@@ -325,8 +315,9 @@ class StageController:
         self.trace.append({
             "chunk": self._chunks, "stage": stage_before, "reward": reward,
             "progress": rho_observed,
-            "lambda": lam_used, "triggers": [r for _, r in triggers],
-            "decision": None if decision is None else asdict(decision), "decided_by": source,
+            "guidance_weight": weight_used, "triggers": [r for _, r in triggers],
+            "decision": None if decision is None else _trace_decision(decision),
+            "decided_by": source,
             "next_stage": self.stage, "guidance_on": self.guidance_on,
             "queries_used": self.queries_used,
         })
@@ -362,7 +353,7 @@ class StageController:
             )
             self.queries_used += 1
             try:
-                return as_decision(self.stage_query(query)), "vlm"
+                return as_decision(self.stage_query(query), self.stage), "vlm"
             except Exception as exc:  # a failing VLM must not end the episode
                 logger.warning("stage query failed (%s: %s); deciding by Eq. 9",
                                type(exc).__name__, exc)
@@ -372,16 +363,20 @@ class StageController:
         return self._fallback(trigger, reason), "fallback"
 
     def _fallback(self, trigger: str, reason: str) -> StageDecision:
+        here = self.stage
         if self.cfg.fallback == "maintain":
-            return StageDecision("maintain", guidance_on=self.guidance_on)
-        if trigger == "reward_high" or reason == "gripper closed":
-            return StageDecision("advance", guidance_on=True, evidence=f"Eq. 9: {reason}")
-        if trigger == "reward_low":
-            return StageDecision("reinforce", guidance_on=True, evidence=f"Eq. 9: {reason}")
-        if trigger == "object_lost":  # back to the stage before, which picked the object up
-            return StageDecision("reinforce", guidance_on=True, stage=max(self.stage - 1, 1),
+            return StageDecision("maintain", stage=here, guidance_on=self.guidance_on)
+        if trigger == "reward_high" or reason == "gripper closed":  # past S: every stage done
+            return StageDecision("advance", stage=here + 1, guidance_on=True,
                                  evidence=f"Eq. 9: {reason}")
-        return StageDecision("maintain", guidance_on=self.guidance_on, evidence=f"Eq. 9: {reason}")
+        if trigger == "reward_low":
+            return StageDecision("reinforce", stage=here, guidance_on=True,
+                                 evidence=f"Eq. 9: {reason}")
+        if trigger == "object_lost":  # back to the stage before, which picked the object up
+            return StageDecision("reinforce", stage=max(here - 1, 1), guidance_on=True,
+                                 evidence=f"Eq. 9: {reason}")
+        return StageDecision("maintain", stage=here, guidance_on=self.guidance_on,
+                             evidence=f"Eq. 9: {reason}")
 
     def _apply(self, d: StageDecision, trigger: str) -> None:
         if d.done:
@@ -409,3 +404,11 @@ class StageController:
 
     def _rebase(self) -> None:
         self._base, self._progress, self._latch = None, None, False
+
+
+def _trace_decision(d: StageDecision) -> dict:
+    """A decision as its trace row holds it: the dataclass's fields without the model's ``raw``
+    reply (the transcript keeps that)."""
+    row = asdict(d)
+    row.pop("raw", None)
+    return row

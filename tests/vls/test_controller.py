@@ -1,4 +1,4 @@
-"""Adaptive λ (Eq. 8), Schmitt-trigger stage switching (Eq. 9), VLM query budget, stage trace."""
+"""Adaptive guidance weight (Eq. 8), Schmitt-trigger stage switching (Eq. 9), VLM query budget, stage trace."""
 
 import math
 
@@ -8,8 +8,7 @@ import torch
 from vls.controller import (
     ControllerConfig,
     StageController,
-    StageDecision,
-    adaptive_lambda,
+    adaptive_weight,
     as_decision,
     normalized_progress,
 )
@@ -41,28 +40,33 @@ def test_normalized_progress():
     assert normalized_progress(-0.1, 0.0) == 1.0    # stage began already satisfied
 
 
-def test_adaptive_lambda_is_monotone_and_matches_the_formula():
+def test_adaptive_weight_is_monotone_unitless_and_matches_the_formula():
     rhos = torch.linspace(0, 1, 101).tolist()
-    lams = [adaptive_lambda(r, 100.0, 25.0, 0.8) for r in rhos]
-    assert all(a > b for a, b in zip(lams, lams[1:], strict=False))  # strictly decreasing
-    assert lams[0] == pytest.approx(100.0, rel=1e-6)                  # far from the goal: λ_max
-    assert adaptive_lambda(0.8, 100.0, 25.0, 0.8) == pytest.approx(50.0)
-    assert lams[-1] == pytest.approx(100.0 / (1 + math.exp(5.0)))      # near completion: ~0.7
-    assert adaptive_lambda(0.0, 100.0, 25.0, 100.0) == pytest.approx(100.0)  # no overflow
+    ws = [adaptive_weight(r, 25.0, 0.8) for r in rhos]
+    assert all(a > b for a, b in zip(ws, ws[1:], strict=False))  # strictly decreasing
+    assert all(0.0 < w <= 1.0 for w in ws)
+    assert ws[0] == pytest.approx(1.0, rel=1e-6)                  # far from the goal: full λ_max
+    assert adaptive_weight(0.8, 25.0, 0.8) == pytest.approx(0.5)
+    assert ws[-1] == pytest.approx(1.0 / (1 + math.exp(5.0)))      # near completion: ~0.007
+    assert adaptive_weight(0.0, 25.0, 100.0) == pytest.approx(1.0)  # no overflow
+    assert adaptive_weight(100.0, 25.0, 0.0) >= 0.0
 
 
 def test_controller_lambda_follows_progress_and_fixed_mode_ignores_it():
-    ctrl = StageController(ControllerConfig(), num_stages=1, lambda_max=80.0)
-    assert ctrl.lam == pytest.approx(80.0, rel=1e-6)
+    ctrl = StageController(ControllerConfig(), num_stages=1)
+    assert ctrl.guidance_weight == pytest.approx(1.0, rel=1e-6)
     seen = []
     for rho in (0.0, 0.3, 0.5, 0.7):
         ctrl.observe(reward_at(rho))
-        seen.append(ctrl.lam)
+        seen.append(ctrl.guidance_weight)
     assert all(a > b for a, b in zip(seen, seen[1:], strict=False))
-    assert seen[-1] == pytest.approx(adaptive_lambda(0.7, 80.0, 25.0, 0.8))
-    fixed = StageController(ControllerConfig(adaptive=False), num_stages=1, lambda_max=80.0)
+    assert seen[-1] == adaptive_weight(0.7, 25.0, 0.8)
+    # each trace row holds the weight its chunk ran with (before the observation)
+    assert [row["guidance_weight"] for row in ctrl.trace] == [adaptive_weight(0.0, 25.0, 0.8),
+                                                             *seen[:-1]]
+    fixed = StageController(ControllerConfig(adaptive=False), num_stages=1)
     fixed.observe(reward_at(0.7))
-    assert fixed.lam == 80.0
+    assert fixed.guidance_weight == 1.0
 
 
 def noisy_progress(n=40, seed=0):
@@ -73,10 +77,10 @@ def noisy_progress(n=40, seed=0):
 
 def test_schmitt_trigger_does_not_chatter_where_a_single_threshold_does():
     seq = noisy_progress()
-    schmitt = StageController(ControllerConfig(), num_stages=2, lambda_max=1.0,
+    schmitt = StageController(ControllerConfig(), num_stages=2,
                               stage_query=Recorder())
     single = StageController(ControllerConfig(switching="single", single_threshold=0.7),
-                             num_stages=2, lambda_max=1.0, stage_query=Recorder())
+                             num_stages=2, stage_query=Recorder())
     schmitt.observe(BASE)  # first chunk sets R_base
     single.observe(BASE)
     for rho in seq:
@@ -90,7 +94,7 @@ def test_schmitt_trigger_does_not_chatter_where_a_single_threshold_does():
 
 def test_schmitt_trigger_fires_once_up_and_once_down_with_hysteresis():
     rec = Recorder()
-    ctrl = StageController(ControllerConfig(), num_stages=1, lambda_max=1.0, stage_query=rec)
+    ctrl = StageController(ControllerConfig(), num_stages=1, stage_query=rec)
     for rho in [0.0, 0.5, 0.79, 0.85, 0.75, 0.9, 0.65, 0.61, 0.55, 0.7, 0.62, 0.81]:
         ctrl.observe(reward_at(rho))
     assert [q.trigger for q in rec.queries] == ["reward_high", "reward_low", "reward_high"]
@@ -101,36 +105,36 @@ def test_schmitt_trigger_fires_once_up_and_once_down_with_hysteresis():
 
 def test_advance_on_high_reward_rebases_the_next_stage():
     rec = Recorder({"action": "advance", "guidance_on": True})
-    ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=50.0, stage_query=rec)
+    ctrl = StageController(ControllerConfig(), num_stages=2, stage_query=rec)
     ctrl.observe(BASE)
     ctrl.observe(reward_at(0.9))
     assert ctrl.stage == 2 and ctrl.progress is None
-    assert ctrl.lam == pytest.approx(50.0, rel=1e-6)          # new stage: full strength again
+    assert ctrl.guidance_weight == pytest.approx(1.0, rel=1e-6)          # new stage: full strength again
     ctrl.observe(-0.4)                                        # stage-2 base
     ctrl.observe(-0.04)                                       # ρ = 0.9 -> advance past the last
-    assert ctrl.done and ctrl.stage == 0 and ctrl.lam == 0.0 and not ctrl.guidance_on
+    assert ctrl.done and ctrl.stage == 0 and ctrl.guidance_weight == 0.0 and not ctrl.guidance_on
     assert [row["next_stage"] for row in ctrl.trace] == [1, 2, 2, 0]
 
 
-def test_gripper_events_trigger_and_guidance_off_gives_zero_lambda():
-    rec = Recorder(lambda q: StageDecision("advance", guidance_on=False)
-                   if q.reason == "gripper closed" else StageDecision("maintain", guidance_on=True))
-    ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=10.0, stage_query=rec)
+def test_gripper_events_trigger_and_guidance_off_gives_zero_weight():
+    rec = Recorder(lambda q: {"action": "advance", "guidance_on": False}
+                   if q.reason == "gripper closed" else {"action": "maintain", "guidance_on": True})
+    ctrl = StageController(ControllerConfig(), num_stages=2, stage_query=rec)
     ctrl.observe(BASE, gripper=1.0)          # open at the start: no event
     ctrl.observe(reward_at(0.2), gripper=0.9)
     assert not rec.queries
     ctrl.observe(reward_at(0.3), gripper=0.1)  # closed
     assert rec.queries[-1].trigger == "gripper" and rec.queries[-1].gripper_closed
     assert rec.queries[-1].gripper_opening == pytest.approx(0.1)  # the measured value, for the VLM
-    assert ctrl.stage == 2 and ctrl.lam == 0.0
+    assert ctrl.stage == 2 and ctrl.guidance_weight == 0.0
     ctrl.observe(-0.3, gripper=1.0)            # opened: maintain, guidance back on
-    assert rec.queries[-1].reason == "gripper opened" and ctrl.stage == 2 and ctrl.lam > 0
+    assert rec.queries[-1].reason == "gripper opened" and ctrl.stage == 2 and ctrl.guidance_weight > 0
 
 
 def test_fingers_that_come_together_on_a_held_object_trigger_object_lost():
-    rec = Recorder(lambda q: StageDecision("reinforce", stage=1) if q.trigger == "object_lost"
-                   else StageDecision("advance") if q.reason == "gripper closed" else StageDecision("maintain"))
-    ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=10.0, stage_query=rec)
+    rec = Recorder(lambda q: {"action": "reinforce", "stage": 1} if q.trigger == "object_lost"
+                   else {"action": "advance"} if q.reason == "gripper closed" else {"action": "maintain"})
+    ctrl = StageController(ControllerConfig(), num_stages=2, stage_query=rec)
     ctrl.observe(BASE, gripper=1.0)
     ctrl.observe(reward_at(0.5), gripper=0.48)    # closed around the cube: advance to stage 2
     ctrl.observe(BASE, gripper=0.45)              # still held: the fingers settle, no event
@@ -150,16 +154,16 @@ def test_fingers_that_come_together_on_a_held_object_trigger_object_lost():
 
 def test_reopen_follows_a_retry_decision_on_a_missed_grasp_only():
     def answer(action):
-        ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=10.0,
-                               stage_query=Recorder(StageDecision(action)))
+        ctrl = StageController(ControllerConfig(), num_stages=2,
+                               stage_query=Recorder({"action": action}))
         ctrl.observe(BASE, gripper=1.0)
         ctrl.observe(reward_at(0.5), gripper=0.02)  # closed on nothing
         return ctrl
 
     assert answer("reinforce").reopen and answer("reinforce").stage == 1
     assert not answer("maintain").reopen
-    empty_touch = StageController(ControllerConfig(), num_stages=1, lambda_max=10.0,
-                                  stage_query=Recorder(StageDecision("reinforce")))
+    empty_touch = StageController(ControllerConfig(), num_stages=1,
+                                  stage_query=Recorder({"action": "reinforce"}))
     empty_touch.observe(BASE, gripper=0.02)        # closed from the start: no gripper event
     empty_touch.observe(reward_at(0.9))            # a reward trigger answered reinforce
     assert empty_touch.queries_used == 1 and empty_touch.trace[-1]["decision"]["action"] == "reinforce"
@@ -167,7 +171,7 @@ def test_reopen_follows_a_retry_decision_on_a_missed_grasp_only():
 
 
 def test_eq9_sends_a_lost_object_back_to_the_stage_before():
-    ctrl = StageController(ControllerConfig(), num_stages=3, lambda_max=1.0)
+    ctrl = StageController(ControllerConfig(), num_stages=3)
     ctrl.observe(BASE, gripper=1.0)
     ctrl.observe(reward_at(0.2), gripper=0.48)   # gripper closed -> Eq. 9 advances
     ctrl.observe(BASE, gripper=0.48)              # stage 2's base
@@ -180,11 +184,10 @@ def test_eq9_sends_a_lost_object_back_to_the_stage_before():
 
 def test_reinforce_rebases_and_restores_strong_guidance():
     rec = Recorder({"action": "reinforce", "guidance_on": True})
-    ctrl = StageController(ControllerConfig(), num_stages=1, lambda_max=10.0, stage_query=rec)
+    ctrl = StageController(ControllerConfig(), num_stages=1, stage_query=rec)
     for rho in (0.0, 0.9, 0.5):  # up (reinforce → rebased), then the new base
         ctrl.observe(reward_at(rho))
-    assert ctrl.stage == 1 and ctrl.lam == pytest.approx(
-        adaptive_lambda(0.0, 10.0, 25.0, 0.8))
+    assert ctrl.stage == 1 and ctrl.guidance_weight == adaptive_weight(0.0, 25.0, 0.8)
 
 
 def test_reinforce_after_a_reward_drop_keeps_the_stage_baseline():
@@ -192,11 +195,11 @@ def test_reinforce_after_a_reward_drop_keeps_the_stage_baseline():
     as before; re-baselining on a chunk already near the goal would make ρ noise."""
     answers = {"reward_high": {"action": "maintain", "guidance_on": False},
                "reward_low": {"action": "reinforce", "guidance_on": True}}
-    ctrl = StageController(ControllerConfig(), num_stages=1, lambda_max=10.0,
+    ctrl = StageController(ControllerConfig(), num_stages=1,
                            stage_query=Recorder(lambda q: answers[q.trigger]))
     for rho in (0.0, 0.97, 0.0):  # near the goal (guidance off), then the drop
         ctrl.observe(reward_at(rho))
-    assert ctrl.guidance_on and ctrl.lam == pytest.approx(adaptive_lambda(0.0, 10.0, 25.0, 0.8))
+    assert ctrl.guidance_on and ctrl.guidance_weight == adaptive_weight(0.0, 25.0, 0.8)
     ctrl.observe(reward_at(0.7))  # steered back: 70% of the way from the stage's start
     assert ctrl.progress == pytest.approx(0.7)
     assert [t["decision"]["action"] for t in ctrl.trace if t["decision"]] == ["maintain", "reinforce"]
@@ -206,17 +209,17 @@ def test_budget_spent_or_failing_vlm_falls_back_to_eq9():
     def broken(query):
         raise TimeoutError("VLM did not answer")
 
-    ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=1.0, stage_query=broken)
+    ctrl = StageController(ControllerConfig(), num_stages=2, stage_query=broken)
     ctrl.observe(BASE)
     ctrl.observe(reward_at(0.95))
     assert ctrl.stage == 2 and ctrl.trace[-1]["decided_by"] == "fallback"
     assert ctrl.queries_used == 1
-    none = StageController(ControllerConfig(max_vlm_queries=0), num_stages=1, lambda_max=1.0,
+    none = StageController(ControllerConfig(max_vlm_queries=0), num_stages=1,
                            stage_query=Recorder())
     none.observe(BASE, gripper=1.0)
     none.observe(reward_at(0.1), gripper=0.0)   # gripper closed -> Eq. 9 advances
     assert none.done and none.queries_used == 0
-    keep = StageController(ControllerConfig(fallback="maintain"), num_stages=1, lambda_max=1.0)
+    keep = StageController(ControllerConfig(fallback="maintain"), num_stages=1)
     keep.observe(BASE)
     keep.observe(reward_at(0.95))
     assert keep.stage == 1
@@ -225,7 +228,7 @@ def test_budget_spent_or_failing_vlm_falls_back_to_eq9():
 def test_nan_reward_is_ignored_and_trace_is_json_ready():
     import json
 
-    ctrl = StageController(ControllerConfig(), num_stages=1, lambda_max=3.0)
+    ctrl = StageController(ControllerConfig(), num_stages=1)
     ctrl.observe(float("nan"))
     ctrl.observe(None)
     ctrl.observe(BASE)
@@ -239,6 +242,9 @@ def test_decisions_from_rewards_vlm_or_dicts():
     d = as_decision(VLMDecision(action="advance", stage=2, guidance_on=False, evidence="grasped"))
     assert (d.action, d.stage, d.guidance_on, d.evidence) == ("advance", 2, False, "grasped")
     assert as_decision({"action": "maintain"}).guidance_on
+    assert as_decision({"action": "advance"}, 2).stage == 3          # the stage the action implies
+    assert as_decision({"action": "reinforce"}, 2).stage == 2
+    assert as_decision(d) is d                                       # one StageDecision type
     with pytest.raises(ValueError, match="action"):
         as_decision({"guidance_on": True})
     with pytest.raises(ValueError):

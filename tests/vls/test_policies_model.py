@@ -169,3 +169,16 @@ def test_activation_option_swaps_every_activation_and_keeps_the_weights_layout()
     obs, g = make_obs(), lambda: torch.Generator().manual_seed(0)
     a, b = mish.sample(obs, 2, generator=g()), silu.sample(obs, 2, generator=g())
     assert a.shape == b.shape and not torch.allclose(a, b)
+
+
+def test_policies_register_by_kind_and_unknown_kinds_name_the_known_ones():
+    from vls.policies import POLICIES, register_policy
+    from vls.policies.diffusion import DiffusionPolicy
+    from vls.policies.flow import FlowPolicy
+
+    assert POLICIES["diffusion"] is DiffusionPolicy and POLICIES["flow"] is FlowPolicy
+    assert DiffusionPolicy.kind == "diffusion" and FlowPolicy.kind == "flow"
+    with pytest.raises(ValueError, match=r"choose from \['diffusion', 'flow'"):
+        PolicyConfig(kind="gan")
+    with pytest.raises(ValueError, match="already registered"):
+        register_policy("flow")(FlowPolicy)

@@ -68,7 +68,7 @@ def test_ddim_and_ddpm_loops_land_on_a_point_mass(eta, num_steps):
     ks = s.timesteps(num_steps)
     for i, k in enumerate(ks):
         k_next = ks[i + 1] if i + 1 < len(ks) else 0
-        x, _ = s.step(x, oracle(x, k), k, k_next, eta=eta, generator=g)
+        x, _ = s.step(x, oracle(x, k), k, k_next, noise=eta, generator=g)
     assert torch.allclose(x, a.expand_as(x), atol=1e-8)
 
 
@@ -176,3 +176,58 @@ def test_flow_renoise_matches_forward_marginal():
     x_t = f.renoise(x_next, t_next, t, generator=g)
     assert x_t.mean().item() == pytest.approx(t * a, abs=5e-3)
     assert x_t.std().item() == pytest.approx(1 - t, abs=5e-3)
+
+
+@pytest.mark.parametrize("sched", [DiffusionSchedule(100), FlowSchedule()])
+def test_both_schedules_answer_the_same_questions(sched):
+    """The uniform interface the steering sampler drives (``Schedule``): no kind branches."""
+    from vls.policies.schedulers import Schedule
+
+    assert isinstance(sched, Schedule)
+    grid = sched.grid(5)
+    assert len(grid) == 5 and all(a != b for a, b in grid)
+    assert all(grid[i][1] == grid[i + 1][0] for i in range(4))  # consecutive pairs
+    g = torch.Generator().manual_seed(3)
+    x, out = torch.randn(2, 4, 3, generator=g), torch.randn(2, 4, 3, generator=g)
+    time, nxt = grid[2]
+    assert torch.equal(sched.predict_clean(x, out, time),
+                       sched.predict_x0(x, out, time) if sched.prediction_type == "epsilon"
+                       else sched.predict_x1(x, out, time))
+    x_next, clean = sched.step(x, out, time, nxt, noise=0.0)
+    assert torch.equal(clean, sched.predict_clean(x, out, time))
+    back = sched.renoise(x_next, nxt, time, generator=g)
+    assert back.shape == x.shape
+
+
+def test_time_directions_and_prediction_types():
+    d, f = DiffusionSchedule(100), FlowSchedule()
+    assert d.prediction_type == "epsilon" and f.prediction_type == "velocity"
+    assert d.grid(4)[0][0] == 100 and d.grid(4)[-1][1] == 0          # k = K .. 0, decreasing
+    assert all(a > b for a, b in d.grid(4))
+    assert f.grid(4)[0][0] == 0.0 and f.grid(4)[-1][1] == 1.0        # t = 0 .. 1, increasing
+    assert all(a < b for a, b in f.grid(4))
+    assert (d.default_mcmc_steps, f.default_mcmc_steps) == (4, 1)
+
+
+def test_guidance_scale_is_eq2_for_epsilon_and_eq3_for_velocity():
+    d = DiffusionSchedule(100)
+    for k in (1, 50, 100):
+        assert d.guidance_scale(k) == -math.sqrt(1 - d.alpha_bar(k))
+    assert FlowSchedule().guidance_scale(0.3) == 1.0
+    # a gradient added with that scale moves the clean estimate *up* the reward in both cases
+    g = torch.ones(1, 2, 2)
+    x, out = torch.zeros(1, 2, 2), torch.zeros(1, 2, 2)
+    for sched, time in ((d, 50), (FlowSchedule(), 0.5)):
+        moved = sched.predict_clean(x, out + sched.guidance_scale(time) * g, time)
+        assert (moved - sched.predict_clean(x, out, time) > 0).all()
+
+
+def test_flow_step_clip_bounds_the_clean_estimate():
+    f = FlowSchedule()
+    x = torch.zeros(1, 3, 2)
+    v = torch.full((1, 3, 2), 4.0)
+    x_next, x1 = f.step(x, v, 0.5, 0.75, clip=1.0)
+    assert x1.abs().max() <= 1.0
+    unclipped, _ = f.step(x, v, 0.5, 0.75)
+    assert torch.equal(f.step(x, v, 0.5, 0.75, clip=None)[0], unclipped)
+    assert x_next.max() < unclipped.max()

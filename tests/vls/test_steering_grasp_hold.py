@@ -4,8 +4,8 @@ and the controller state that switches it on."""
 import pytest
 import torch
 
-from vls.controller import ControllerConfig, StageController, StageDecision
-from vls.runner import grasp_hold_for
+from vls.agent import grasp_hold_for
+from vls.controller import ControllerConfig, StageController, as_decision
 from vls.steering import SteeringConfig, steer
 from vls.steering.grasp_hold import grasp_hold_reward
 from vls.steering.toy import GaussianMixturePolicy, PlanarTrajectory
@@ -22,8 +22,8 @@ def flat_reward(traj):
 def closed_share(kind, weight, lam, chunks=10):
     pol = GaussianMixturePolicy(MEANS, STDS, WEIGHTS, kind=kind)
     hold = grasp_hold_reward(weight) if weight > 0 else None
-    grippers = [steer(pol, pol.encode(), flat_reward, PlanarTrajectory(), SteeringConfig(batch_size=20, score_on="x0_direct"),
-                      lam=lam, generator=torch.Generator().manual_seed(s), action_reward=hold).particles[:, 0, 1]
+    grippers = [steer(pol, pol.encode(), flat_reward, PlanarTrajectory(), SteeringConfig(batch_size=20, score_on="x0_direct", lambda_max=lam),
+                      guidance_weight=1.0 if lam > 0 else 0.0, generator=torch.Generator().manual_seed(s), action_reward=hold).particles[:, 0, 1]
                 for s in range(chunks)]
     return (torch.cat(grippers) < 0.5).float().mean().item()
 
@@ -61,8 +61,8 @@ def open_share(kind, lam, chunks=10):
     """Share of open-gripper particles on the toy whose prior opens it 80% of the time, with the
     modes swapped so that 80% keep it closed."""
     pol = GaussianMixturePolicy(MEANS, STDS, WEIGHTS[::-1], kind=kind)
-    grippers = [steer(pol, pol.encode(), flat_reward, PlanarTrajectory(), SteeringConfig(batch_size=20, score_on="x0_direct"),
-                      lam=lam, generator=torch.Generator().manual_seed(s),
+    grippers = [steer(pol, pol.encode(), flat_reward, PlanarTrajectory(), SteeringConfig(batch_size=20, score_on="x0_direct", lambda_max=lam),
+                      guidance_weight=1.0 if lam > 0 else 0.0, generator=torch.Generator().manual_seed(s),
                       action_reward=grasp_hold_reward(3.0, "open") if lam > 0 else None).particles[:, 0, 1]
                 for s in range(chunks)]
     return (torch.cat(grippers) > 0.5).float().mean().item()
@@ -75,9 +75,10 @@ def test_open_goal_steers_a_mostly_closed_gripper_open(kind, lam):
 
 
 def test_runner_asks_to_open_after_a_retry_and_to_hold_while_carrying():
-    ctrl = StageController(ControllerConfig(), num_stages=2, lambda_max=1.0,
-                           stage_query=lambda q: StageDecision("maintain") if not q.gripper_closed
-                           else StageDecision("reinforce" if q.gripper_opening < 0.25 else "advance"))
+    ctrl = StageController(ControllerConfig(), num_stages=2,
+                           stage_query=lambda q: as_decision({"action": "maintain"} if not q.gripper_closed
+                           else {"action": "reinforce" if q.gripper_opening < 0.25 else "advance"},
+                           q.current_stage))
     cfg = SteeringConfig(grasp_hold=0.05)
     ctrl.observe(-1.0, gripper=1.0)
     ctrl.observe(-1.0, gripper=0.02)  # missed: the answer retries
@@ -104,8 +105,8 @@ def test_the_controller_reads_the_stage_reward_without_the_hold_term():
         return -(traj[:, :, 0] - 0.3).pow(2).mean(-1)
 
     hold = grasp_hold_reward(3.0)
-    res = steer(pol, pol.encode(), stage, PlanarTrajectory(), SteeringConfig(batch_size=8, score_on="x0_direct"),
-                lam=1.0, generator=torch.Generator().manual_seed(0), action_reward=hold)
+    res = steer(pol, pol.encode(), stage, PlanarTrajectory(), SteeringConfig(batch_size=8, score_on="x0_direct", lambda_max=1.0),
+                generator=torch.Generator().manual_seed(0), action_reward=hold)
     assert torch.allclose(res.stage_rewards, stage(PlanarTrajectory()(res.particles)))
     assert torch.allclose(res.rewards, res.stage_rewards + hold(res.particles))
     assert res.reward == pytest.approx(float(res.stage_rewards[res.best_index]))
@@ -122,7 +123,7 @@ def test_steer_refuses_an_action_reward_without_a_stage_reward():
 
 
 def test_controller_keeps_closed_only_while_holding_before_the_goal():
-    ctrl = StageController(ControllerConfig(r_high=0.95, r_low=0.85), num_stages=2, lambda_max=1.0)
+    ctrl = StageController(ControllerConfig(r_high=0.95, r_low=0.85), num_stages=2)
     cfg = SteeringConfig(grasp_hold=0.05)
     assert not ctrl.keep_closed and grasp_hold_for(cfg, ctrl)[0] == 0.0  # nothing observed yet
     ctrl.observe(-1.0, gripper=1.0)  # open: nothing to hold

@@ -4,6 +4,7 @@ import pytest
 
 from vls.config import from_dict, to_dict
 from vls.controller import ControllerConfig
+from vls.policies.schedulers import DiffusionSchedule, FlowSchedule
 from vls.steering import METHODS, SteeringConfig, load_preset, resolve_method
 
 DESIGN_NAMES = {"base", "vls", "vls-no-grad", "vls-no-fk", "vls-no-rbf", "vls-no-mcmc",
@@ -98,5 +99,6 @@ def test_config_round_trip_and_validation():
                 {"flow_noise": 2.0}, {"mcmc_steps": 0}, {"guidance_clip": -1.0}):
         with pytest.raises(ValueError, match="steering"):
             SteeringConfig(**bad)
-    assert SteeringConfig().inner_steps("diffusion") == 4
-    assert SteeringConfig().inner_steps("flow") == 1
+    assert SteeringConfig().inner_steps(DiffusionSchedule()) == 4
+    assert SteeringConfig().inner_steps(FlowSchedule()) == 1
+    assert SteeringConfig(mcmc_steps=2).inner_steps(DiffusionSchedule()) == 2

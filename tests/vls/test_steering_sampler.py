@@ -31,8 +31,10 @@ def toy(kind, means=MEANS, stds=STDS, weights=WEIGHTS):
     return GaussianMixturePolicy(means, stds, weights, kind=kind)
 
 
-def run(pol, cfg, reward_fn=favor_minority, lam=None, seed=0):
-    return steer(pol, pol.encode(), reward_fn, ADAPTER, cfg, lam=lam,
+def run(pol, cfg, reward_fn=favor_minority, lam=None, seed=0, weight=1.0):
+    """One steered chunk; ``lam`` (when given) is λ itself, set as ``lambda_max`` at weight 1."""
+    cfg = cfg if lam is None else replace(cfg, lambda_max=lam)
+    return steer(pol, pol.encode(), reward_fn, ADAPTER, cfg, guidance_weight=weight,
                  generator=torch.Generator().manual_seed(seed))
 
 
@@ -239,20 +241,22 @@ def test_mcmc_inner_updates_call_the_policy_m_times_per_step():
     assert len(counts) == 20
 
 
-def test_guidance_scale_defaults_and_zero_lambda_skips_the_gradient():
+def test_guidance_weight_scales_lambda_max_and_zero_skips_the_gradient():
     pol = toy("flow")
     cfg = SteeringConfig(batch_size=4, num_steps=4, lambda_max=7.0, fk=False, rbf=False)
-    assert (run(pol, cfg).trace["lambda"] == 7.0).all()
+    assert (run(pol, cfg).trace["lambda"] == 7.0).all()             # default weight 1: λ_max
+    assert (run(pol, cfg, weight=0.25).trace["lambda"] == 0.25 * 7.0).all()
     calls = []
 
     def spy(traj):
         calls.append(traj.requires_grad)
         return favor_minority(traj)
 
-    res = run(pol, cfg, spy, lam=0.0)
+    res = run(pol, cfg, spy, weight=0.0)
     assert calls == [False] and (res.trace["lambda"] == 0).all()  # only the final selection
-    with pytest.raises(ValueError, match="lam"):
-        run(pol, cfg, lam=-1.0)
+    for bad in (-0.1, 1.5):
+        with pytest.raises(ValueError, match="guidance_weight"):
+            run(pol, cfg, weight=bad)
 
 
 def test_select_best_and_sample():

@@ -56,13 +56,13 @@ def test_guidance_raises_the_reward_through_the_ee_adapter(kind, adapter):
     cond = pol.encode(OBS)
     plain = steer(pol, cond, reach, adapter, replace(cfg, guidance=False),
                   generator=torch.Generator().manual_seed(0))
-    guided = steer(pol, cond, reach, adapter, cfg, lam=20.0,
+    guided = steer(pol, cond, reach, adapter, replace(cfg, lambda_max=20.0),
                    generator=torch.Generator().manual_seed(0))
     assert guided.traj.shape == (6, 8, 3) and guided.chunk.shape == (8, 8)
     assert not guided.warnings and (guided.trace["guidance_norm"] > 0).all()
     assert guided.rewards.mean() > plain.rewards.mean()
     full, _ = resolve_method("vls", replace(cfg, num_steps=3))
-    res = steer(pol, cond, reach, adapter, full, lam=20.0, generator=torch.Generator().manual_seed(1))
+    res = steer(pol, cond, reach, adapter, replace(full, lambda_max=20.0), generator=torch.Generator().manual_seed(1))
     assert torch.isfinite(res.particles).all() and res.trace["lambda"].shape == (3,)
 
 

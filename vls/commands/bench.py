@@ -205,7 +205,7 @@ def run(args: argparse.Namespace) -> int:
         "unsteered_ms": round(un_ms, 3), "steered_ms": round(st_ms, 3),
         "ratio": round(st_ms / un_ms, 3),
         "method": args.method, "preset": args.preset, "policy": policy_name, "reward": reward_name,
-        "mcmc_steps": steered_cfg.inner_steps(policy.kind), "repeats": args.repeats,
+        "mcmc_steps": steered_cfg.inner_steps(policy.schedule), "repeats": args.repeats,
         "unsteered_ms_all": [round(t, 3) for t in times["unsteered"]],
         "steered_ms_all": [round(t, 3) for t in times["steered"]],
         "phases_ms": {k: round(v, 3) for k, v in phases.items()},

@@ -6,13 +6,14 @@ samplers drive is ``vls.policies.base.DenoisingPolicy``; schedules and their tim
 in ``vls.policies.schedulers``; the plain sampling loops in ``vls.policies.sampling``.
 """
 
+from vls.policies import diffusion, flow  # noqa: F401  (register the built-in kinds)
 from vls.policies.base import ActionToTrajectory, DenoisingPolicy
 from vls.policies.checkpoint import CheckpointError, load_policy, save_checkpoint
 from vls.policies.config import PolicyConfig
-from vls.policies.model import ChunkPolicy, make_policy
+from vls.policies.model import POLICIES, ChunkPolicy, make_policy, register_policy
 from vls.policies.schedulers import DiffusionSchedule, FlowSchedule
 
 __all__ = [
-    "ActionToTrajectory", "CheckpointError", "ChunkPolicy", "DenoisingPolicy", "DiffusionSchedule",
-    "FlowSchedule", "PolicyConfig", "load_policy", "make_policy", "save_checkpoint",
+    "POLICIES", "ActionToTrajectory", "CheckpointError", "ChunkPolicy", "DenoisingPolicy", "DiffusionSchedule",
+    "FlowSchedule", "PolicyConfig", "load_policy", "make_policy", "register_policy", "save_checkpoint",
 ]

@@ -62,8 +62,9 @@ class PolicyConfig:
     flow_time_scale: float = 100.0
 
     def __post_init__(self) -> None:
-        if self.kind not in ("diffusion", "flow"):
-            raise ValueError(f"kind must be 'diffusion' or 'flow', got {self.kind!r}")
+        from vls.policies.model import policy_class  # the registry of policy kinds
+
+        policy_class(self.kind)
         for name in ("horizon", "action_dim", "qpos_dim", "gripper_dim", "ee_dim", "max_objects",
                      "num_kinds", "kernel_size", "n_groups", "time_embed_dim", "obs_hidden",
                      "cond_dim", "num_train_steps", "num_inference_steps"):

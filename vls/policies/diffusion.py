@@ -12,14 +12,13 @@ from torch import Tensor
 from torch.nn import functional as F
 
 from vls.policies.config import PolicyConfig
-from vls.policies.model import ChunkPolicy
+from vls.policies.model import ChunkPolicy, register_policy
 from vls.policies.schedulers import DiffusionSchedule
 
 
+@register_policy("diffusion")
 class DiffusionPolicy(ChunkPolicy):
     """ε-prediction chunk policy; ``schedule.alpha_bar(k)``, ``schedule.alpha(k)`` give ᾱ_k, α_k."""
-
-    kind = "diffusion"
 
     def __init__(self, cfg: PolicyConfig) -> None:
         if cfg.kind != "diffusion":

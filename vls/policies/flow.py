@@ -13,14 +13,13 @@ from torch import Tensor
 from torch.nn import functional as F
 
 from vls.policies.config import PolicyConfig
-from vls.policies.model import ChunkPolicy
+from vls.policies.model import ChunkPolicy, register_policy
 from vls.policies.schedulers import FlowSchedule
 
 
+@register_policy("flow")
 class FlowPolicy(ChunkPolicy):
     """Velocity-prediction chunk policy on the rectified-flow path."""
-
-    kind = "flow"
 
     def __init__(self, cfg: PolicyConfig) -> None:
         if cfg.kind != "flow":

@@ -2,8 +2,9 @@
 
 ``ChunkPolicy`` is an ``nn.Module`` that implements ``vls.policies.base.DenoisingPolicy``
 except for the kind-specific parts (``model_output``'s time handling, the training loss and the
-default sampler), which ``DiffusionPolicy`` and ``FlowPolicy`` add. ``make_policy(cfg)`` builds
-either from a ``PolicyConfig``.
+default sampler), which ``DiffusionPolicy`` and ``FlowPolicy`` add. Policy classes register by
+kind with ``@register_policy("name")`` (a plain dict, ``POLICIES``); ``make_policy(cfg)`` builds
+the one ``cfg.kind`` names.
 """
 
 from __future__ import annotations
@@ -133,12 +134,33 @@ class ChunkPolicy(nn.Module):
         return sample_chunk(self, obs, num_samples, num_steps, generator=generator, noise=noise)
 
 
-def make_policy(cfg: PolicyConfig, device: str | torch.device = "cpu") -> ChunkPolicy:
-    """``PolicyConfig`` -> an untrained ``DiffusionPolicy`` or ``FlowPolicy`` on ``device``."""
-    from vls.policies.diffusion import DiffusionPolicy
-    from vls.policies.flow import FlowPolicy
+POLICIES: dict[str, type[ChunkPolicy]] = {}
 
-    classes = {"diffusion": DiffusionPolicy, "flow": FlowPolicy}
-    if cfg.kind not in classes:
-        raise ValueError(f"unknown policy kind {cfg.kind!r}; choose from {sorted(classes)}")
-    return classes[cfg.kind](cfg).to(device)
+
+def register_policy(kind: str):
+    """Class decorator: ``@register_policy("diffusion")`` makes ``make_policy`` build the class
+    for ``PolicyConfig(kind="diffusion")``. The class gets ``kind`` set to the name."""
+
+    def add(cls: type[ChunkPolicy]) -> type[ChunkPolicy]:
+        if kind in POLICIES:
+            raise ValueError(f"policy kind {kind!r} is already registered ({POLICIES[kind].__name__})")
+        cls.kind = kind
+        POLICIES[kind] = cls
+        return cls
+
+    return add
+
+
+def policy_class(kind: str) -> type[ChunkPolicy]:
+    """The class registered for ``kind``; unknown kinds raise ``ValueError`` naming the known."""
+    import vls.policies.diffusion  # noqa: F401  (the built-in kinds register on import)
+    import vls.policies.flow  # noqa: F401
+
+    if kind not in POLICIES:
+        raise ValueError(f"unknown policy kind {kind!r}; choose from {sorted(POLICIES)}")
+    return POLICIES[kind]
+
+
+def make_policy(cfg: PolicyConfig, device: str | torch.device = "cpu") -> ChunkPolicy:
+    """``PolicyConfig`` -> an untrained policy of the registered ``cfg.kind`` on ``device``."""
+    return policy_class(cfg.kind)(cfg).to(device)

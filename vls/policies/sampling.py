@@ -37,7 +37,7 @@ def sample_diffusion(
     for i, k in enumerate(ks):
         k_next = ks[i + 1] if i + 1 < len(ks) else 0
         eps = policy.model_output(x, k, cond)
-        x, x0_hat = schedule.step(x, eps, k, k_next, eta=eta, clip=clip, generator=generator)
+        x, x0_hat = schedule.step(x, eps, k, k_next, noise=eta, clip=clip, generator=generator)
         if trace is not None:
             trace.append(x0_hat)
     return x

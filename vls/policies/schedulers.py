@@ -14,6 +14,14 @@ Time conventions (tested in ``tests/vls/test_schedulers.py``):
   velocity (Eq. 3): ``x_t = t * a + (1 - t) * eps`` and the network predicts ``v = a - eps``.
   Sampling walks an increasing grid ``times(n) = [0, 1/n, ..., 1]``.
 
+Both schedules answer the same questions, so a sampler never asks which kind of policy it drives
+(``Schedule`` below): ``prediction_type`` ("epsilon" / "velocity", as diffusers names it),
+``grid(n)`` (the ``(time, time_next)`` pairs of a sampling run, in sampling order),
+``step(x, out, time, time_next, noise=, clip=, generator=)``, ``predict_clean(x, out, time)``,
+``guidance_scale(time)`` (the factor in front of a reward gradient added to the model output:
+Eq. 2's ``-sqrt(1 - ᾱ_k)`` for ε, Eq. 3's ``+1`` for velocity), ``renoise`` (back up to a noisier
+time, for MCMC) and ``default_mcmc_steps`` (the VLS paper's M: 4 diffusion, 1 flow).
+
 Shapes: ``x`` is any tensor, typically an action chunk ``(B, T, D)``; coefficients broadcast.
 """
 
@@ -21,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import ClassVar, Literal, Protocol, runtime_checkable
 
 import torch
 from torch import Tensor
@@ -30,12 +39,44 @@ def _randn_like(x: Tensor, generator: torch.Generator | None) -> Tensor:
     return torch.randn(x.shape, generator=generator, device=x.device, dtype=x.dtype)
 
 
+PredictionType = Literal["epsilon", "velocity"]
+
+
+@runtime_checkable
+class Schedule(Protocol):
+    """What a sampler needs from a noise schedule; ``time`` is ``k`` (int) or ``t`` (float)."""
+
+    prediction_type: ClassVar[str]
+    default_mcmc_steps: ClassVar[int]
+
+    def grid(self, num_steps: int) -> list[tuple]:
+        """``(time, time_next)`` pairs in sampling order, ending at the clean level."""
+
+    def step(self, x: Tensor, out: Tensor, time, time_next, *, noise: float = 0.0,
+             clip: float | Tensor | None = None,
+             generator: torch.Generator | None = None) -> tuple[Tensor, Tensor]:
+        """``(x at time_next, clean estimate)`` from the model output ``out`` at ``time``."""
+
+    def predict_clean(self, x: Tensor, out: Tensor, time) -> Tensor:
+        """The clean action implied by ``out`` at ``x``; linear in ``out``."""
+
+    def guidance_scale(self, time) -> float:
+        """Factor ``c`` so that ``out + λ·c·∇R`` is the guided model output (Eq. 2 / Eq. 3)."""
+
+    def renoise(self, x_next: Tensor, time_next, time,
+                generator: torch.Generator | None = None) -> Tensor:
+        """Forward transition from ``time_next`` back to the noisier ``time``."""
+
+
 @dataclass(frozen=True)
 class DiffusionSchedule:
     """DDPM training schedule (squared-cosine betas) with DDPM/DDIM sampling steps.
 
-    ``alpha_bars[k]`` for ``k = 0..K`` (index 0 is the clean level, 1.0).
+    ``alpha_bars[k]`` for ``k = 0..K`` (index 0 is the clean level, 1.0). The network predicts ε.
     """
+
+    prediction_type: ClassVar[str] = "epsilon"
+    default_mcmc_steps: ClassVar[int] = 4  # the VLS paper's M for diffusion policies
 
     num_train_steps: int = 100
     max_beta: float = 0.999
@@ -72,6 +113,11 @@ class DiffusionSchedule:
         ks = torch.linspace(K, 1, num_steps).round().long().tolist()
         return sorted(set(ks), reverse=True)
 
+    def grid(self, num_steps: int) -> list[tuple[int, int]]:
+        """Pairs ``(k, k_next)`` walking ``timesteps(num_steps)`` down to ``k_next = 0``."""
+        ks = self.timesteps(num_steps)
+        return list(zip(ks, ks[1:] + [0], strict=True))
+
     def add_noise(self, x0: Tensor, eps: Tensor, k: Tensor | int) -> Tensor:
         """Forward process ``q(x_k | x_0)``. ``k`` is an int or a (B,) long tensor."""
         ab = self.alpha_bars.to(x0.device, x0.dtype)[k]
@@ -84,15 +130,25 @@ class DiffusionSchedule:
         ab = self.alpha_bar(k)
         return (x_k - math.sqrt(1 - ab) * eps) / math.sqrt(ab)
 
+    def predict_clean(self, x: Tensor, out: Tensor, time: int) -> Tensor:
+        """``predict_x0``: the schedule-independent name."""
+        return self.predict_x0(x, out, time)
+
+    def guidance_scale(self, k: int) -> float:
+        """Eq. 2: ``ε̂ = ε - λ sqrt(1 - ᾱ_k) ∇R``, so a gradient enters ε with ``-sqrt(1 - ᾱ_k)``."""
+        return -self.noise_std(k)
+
     def step(
-        self, x_k: Tensor, eps: Tensor, k: int, k_next: int, *, eta: float = 0.0,
+        self, x_k: Tensor, eps: Tensor, k: int, k_next: int, *, noise: float = 0.0,
         clip: float | Tensor | None = None, generator: torch.Generator | None = None,
     ) -> tuple[Tensor, Tensor]:
-        """One reverse step ``k -> k_next`` (DDIM; ``eta=1`` with consecutive steps is DDPM).
+        """One reverse step ``k -> k_next``; ``noise`` is DDIM's η (0 deterministic DDIM,
+        1 with consecutive steps is DDPM).
 
         Returns ``(x_{k_next}, x̂0)``. ``clip`` bounds x̂0 (actions are normalized to [-1, 1]):
         one bound for all channels, or one per channel, ``(D,)``.
         """
+        eta = noise
         if not 0 <= k_next < k:
             raise ValueError(f"need 0 <= k_next < k, got k={k}, k_next={k_next}")
         ab, ab_next = self.alpha_bar(k), self.alpha_bar(k_next)
@@ -121,13 +177,22 @@ class DiffusionSchedule:
 
 @dataclass(frozen=True)
 class FlowSchedule:
-    """Rectified-flow time grid and Euler / stochastic steps; t: 0 = noise, 1 = action."""
+    """Rectified-flow time grid and Euler / stochastic steps; t: 0 = noise, 1 = action. The
+    network predicts the velocity ``v = a - ε``."""
+
+    prediction_type: ClassVar[str] = "velocity"
+    default_mcmc_steps: ClassVar[int] = 1  # the VLS paper's M for flow policies
 
     def times(self, num_steps: int) -> list[float]:
         """Increasing grid ``[0, 1/n, ..., 1]`` of ``num_steps + 1`` points."""
         if num_steps < 1:
             raise ValueError(f"num_steps must be >= 1, got {num_steps}")
         return [i / num_steps for i in range(num_steps + 1)]
+
+    def grid(self, num_steps: int) -> list[tuple[float, float]]:
+        """Pairs ``(t, t_next)`` walking ``times(num_steps)`` up to ``t_next = 1``."""
+        ts = self.times(num_steps)
+        return list(zip(ts[:-1], ts[1:], strict=True))
 
     @staticmethod
     def interpolate(x1: Tensor, eps: Tensor, t: Tensor | float) -> Tensor:
@@ -146,9 +211,18 @@ class FlowSchedule:
         """Clean-action estimate ``x̂1 = x_t + (1 - t) v``."""
         return x_t + (1 - t) * v
 
+    def predict_clean(self, x: Tensor, out: Tensor, time: float) -> Tensor:
+        """``predict_x1``: the schedule-independent name."""
+        return self.predict_x1(x, out, time)
+
+    @staticmethod
+    def guidance_scale(t: float) -> float:
+        """Eq. 3: ``v̂ = v + λ ∇R``, so a gradient enters the velocity with ``+1``."""
+        return 1.0
+
     def step(
         self, x_t: Tensor, v: Tensor, t: float, t_next: float, *, noise: float = 0.0,
-        generator: torch.Generator | None = None,
+        clip: float | Tensor | None = None, generator: torch.Generator | None = None,
     ) -> tuple[Tensor, Tensor]:
         """One step ``t -> t_next > t``. Returns ``(x_{t_next}, x̂1)``.
 
@@ -163,6 +237,9 @@ class FlowSchedule:
         shrink (tested on Gaussian data, where the exact velocity is known). The fresh noise lets resampled
         copies of a particle diverge. (Re-drawing a fixed share of ε̂ regardless of the step size
         would shrink the sample spread toward the posterior mean.)
+
+        ``clip`` bounds x̂1 as ``DiffusionSchedule.step`` bounds x̂0 (the implied noise is then
+        re-derived from the clipped estimate); ``None``: unbounded, the flow samplers' default.
         """
         if not t < t_next <= 1:
             raise ValueError(f"need t < t_next <= 1, got t={t}, t_next={t_next}")
@@ -170,6 +247,9 @@ class FlowSchedule:
             raise ValueError(f"noise must be in [0, 1], got {noise}")
         x1 = self.predict_x1(x_t, v, t)
         eps = x_t - t * v
+        if clip is not None:
+            x1 = x1.clamp(-clip, clip)
+            eps = (x_t - t * x1) / (1 - t)
         if noise > 0 and t_next < 1:
             c = noise * self.posterior_std(t, t_next)
             s_next = 1 - t_next

@@ -11,7 +11,10 @@ and baselines into configs.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
+
+if TYPE_CHECKING:  # configs load without torch
+    from vls.policies.schedulers import Schedule
 
 ScoreOn = Literal["noisy", "x0", "x0_direct"]
 Kernel = Literal["paper", "median"]
@@ -32,7 +35,8 @@ class SteeringConfig:
     batch_size: B particles denoised together (Table 2: 20, real world 10).
     num_steps: denoising steps per chunk (DDIM steps for diffusion, Euler steps for flow).
     guidance: inject the reward gradient (Eq. 2 / Eq. 3); off for ``vls-no-grad`` / best-of-n.
-    lambda_max: guidance scale used when ``steer`` gets no ``lam`` (the controller passes λ_t).
+    lambda_max: the guidance scale λ_max; a chunk is guided with ``λ = w · λ_max`` where ``w ∈ [0, 1]``
+        is the controller's unitless guidance weight (Eq. 8; ``steer(guidance_weight=w)``).
     score_on: where the reward is scored for its gradient and for the FK potentials:
         "noisy" = on the current noisy chunk (the paper), "x0" = on the clean-action estimate
         x̂0 / x̂1 of that step (LangSteer, FK steering), with the gradient taken through the
@@ -58,7 +62,8 @@ class SteeringConfig:
         exp(-‖a_i - a_j‖² / h) with the median heuristic h = med² / log(B + 1) (Particle Guidance).
     rbf_eps: ε of Eq. 6.
     mcmc_steps: M inner updates per denoising step, re-noising to the same level between them;
-        ``None`` = the paper's choice by policy kind (4 diffusion, 1 flow). 1 = no MCMC.
+        ``None`` = the paper's choice for the policy's schedule (``default_mcmc_steps``: 4
+        diffusion, 1 flow). 1 = no MCMC.
     fk: Feynman–Kac resampling of the particles with potentials exp(R / fk_tau).
     fk_tau: temperature τ of the potentials (the paper: 1).
     fk_potential: "difference" = incremental potentials exp((R_k - R_prev) / τ), whose product
@@ -167,34 +172,50 @@ class SteeringConfig:
         if not 0.0 <= self.eta <= 1.0:
             raise ValueError(f"steering.eta must be in [0, 1], got {self.eta}")
 
-    def inner_steps(self, kind: str) -> int:
-        """M for a policy of ``kind``: ``mcmc_steps`` or the paper's 4 (diffusion) / 1 (flow)."""
+    def inner_steps(self, schedule: Schedule) -> int:
+        """M for a policy on ``schedule``: ``mcmc_steps``, or the paper's choice for its family
+        (``schedule.default_mcmc_steps``: 4 diffusion, 1 flow)."""
         if self.mcmc_steps is not None:
             return self.mcmc_steps
-        return 4 if kind == "diffusion" else 1
+        return schedule.default_mcmc_steps
 
-    def check_for(self, kind: str) -> None:
-        """Raise ``ValueError`` when this config cannot drive a policy of ``kind``.
+    def step_noise(self, schedule: Schedule) -> float:
+        """The stochasticity of ``schedule``'s sampler step: ``eta`` (ε-prediction, DDIM's η) or
+        ``flow_noise`` (velocity), as ``STEP_NOISE_OPTION`` maps them."""
+        return getattr(self, STEP_NOISE_OPTION[schedule.prediction_type])
+
+    @staticmethod
+    def clips_clean_estimate(schedule: Schedule) -> bool:
+        """Whether ``clip_x0`` / ``clip_gripper`` bound the clean estimate inside ``schedule``'s
+        step (``CLIPS_CLEAN``): yes for ε-prediction, no for velocity (the flow samplers never
+        clip x̂1)."""
+        return CLIPS_CLEAN[schedule.prediction_type]
+
+    def check_for(self, schedule: Schedule) -> None:
+        """Raise ``ValueError`` when this config cannot drive a policy on ``schedule``.
 
         FK resampling duplicates particles; a deterministic sampler would then move the copies
         identically forever, so some noise must enter after a resample.
         """
-        if kind not in ("diffusion", "flow"):
-            raise ValueError(f"unknown policy kind {kind!r}; expected 'diffusion' or 'flow'")
-        if not self.fk or self.batch_size == 1 or self.inner_steps(kind) > 1:
+        kind = getattr(schedule, "prediction_type", None)
+        if kind not in STEP_NOISE_OPTION:
+            raise ValueError(f"unknown prediction type {kind!r} of {type(schedule).__name__}; "
+                             f"choose from {sorted(STEP_NOISE_OPTION)}")
+        if not self.fk or self.batch_size == 1 or self.inner_steps(schedule) > 1:
             return
-        if kind == "flow" and self.flow_noise == 0:
+        if self.step_noise(schedule) == 0:
+            name = STEP_NOISE_OPTION[kind]
             raise ValueError(
-                "FK resampling with the deterministic flow sampler (flow_noise=0, mcmc_steps=1) "
-                "would collapse resampled copies into one: set steering.flow_noise>0 (e.g. 0.5), "
-                "steering.mcmc_steps>1, or steering.fk=false"
+                f"FK resampling with a deterministic sampler ({name}=0, mcmc_steps=1) would "
+                f"collapse resampled copies into one: set steering.{name}>0 (e.g. "
+                f"{_NOISE_EXAMPLE[name]}), steering.mcmc_steps>1, or steering.fk=false"
             )
-        if kind == "diffusion" and self.eta == 0:
-            raise ValueError(
-                "FK resampling with deterministic DDIM (eta=0, mcmc_steps=1) would collapse "
-                "resampled copies into one: set steering.eta>0 (e.g. 1.0), steering.mcmc_steps>1, "
-                "or steering.fk=false"
-            )
+
+
+# which option sets each prediction type's sampler stochasticity / clean-estimate bound
+STEP_NOISE_OPTION = {"epsilon": "eta", "velocity": "flow_noise"}
+CLIPS_CLEAN = {"epsilon": True, "velocity": False}
+_NOISE_EXAMPLE = {"eta": "1.0", "flow_noise": "0.5"}
 
 
 def _choice(name: str, value: str, literal) -> None:

@@ -55,9 +55,7 @@ def base_prediction(policy: DenoisingPolicy, x: Tensor, time: int | float, cond:
 
 def clean_estimate(policy: DenoisingPolicy, x: Tensor, out: Tensor, time: int | float) -> Tensor:
     """x̂0 (diffusion) or x̂1 (flow) implied by the model output ``out`` at ``x (B, T, D)``."""
-    if policy.kind == "diffusion":
-        return policy.schedule.predict_x0(x, out, time)
-    return policy.schedule.predict_x1(x, out, time)
+    return policy.schedule.predict_clean(x, out, time)
 
 
 @dataclass
@@ -160,10 +158,9 @@ def guidance_correction(
     policy: DenoisingPolicy, time: int | float, grad: Tensor, scale: float,
 ) -> Tensor:
     """Additive correction to the model output that turns it into Eq. 2 (diffusion) or Eq. 3
-    (flow) with gradient ``grad (B, T, D)`` and scale ``scale`` (λ, or the RBF coefficient)."""
-    if policy.kind == "diffusion":
-        return -scale * policy.schedule.noise_std(time) * grad
-    return scale * grad
+    (flow) with gradient ``grad (B, T, D)`` and scale ``scale`` (λ, or the RBF coefficient):
+    ``scale · schedule.guidance_scale(time) · grad``."""
+    return scale * policy.schedule.guidance_scale(time) * grad
 
 
 def clean_shift(policy: DenoisingPolicy, correction: Tensor, time: int | float) -> Tensor:

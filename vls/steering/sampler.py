@@ -106,11 +106,7 @@ class SteeringResult:
 
 def time_grid(policy: DenoisingPolicy, num_steps: int) -> list[tuple[int | float, int | float]]:
     """Pairs ``(time, time_next)``: diffusion ``(k, k_next)`` down to 0, flow ``(t, t_next)`` up to 1."""
-    if policy.kind == "diffusion":
-        ks = policy.schedule.timesteps(num_steps)
-        return list(zip(ks, ks[1:] + [0], strict=True))
-    ts = policy.schedule.times(num_steps)
-    return list(zip(ts[:-1], ts[1:], strict=True))
+    return policy.schedule.grid(num_steps)
 
 
 def action_bound(arm: float | None, cfg: SteeringConfig, x: Tensor) -> Tensor | None:
@@ -130,16 +126,13 @@ def transition(
     policy: DenoisingPolicy, x: Tensor, out: Tensor, time, time_next, cfg: SteeringConfig,
     generator: torch.Generator,
 ) -> Tensor:
-    """One scheduler step of ``x (B, T, D)`` with the (guided) model output ``out``."""
-    if policy.kind == "diffusion":
-        x_next, _ = policy.schedule.step(
-            x, out, time, time_next, eta=cfg.eta, clip=action_bound(cfg.clip_x0, cfg, x),
-            generator=generator,
-        )
-    else:
-        x_next, _ = policy.schedule.step(
-            x, out, time, time_next, noise=cfg.flow_noise, generator=generator,
-        )
+    """One scheduler step of ``x (B, T, D)`` with the (guided) model output ``out``; the
+    stochasticity and the clean-estimate bound are the config's for the policy's schedule
+    (``SteeringConfig.step_noise`` / ``clips_clean_estimate``)."""
+    sched = policy.schedule
+    clip = action_bound(cfg.clip_x0, cfg, x) if cfg.clips_clean_estimate(sched) else None
+    x_next, _ = sched.step(x, out, time, time_next, noise=cfg.step_noise(sched), clip=clip,
+                           generator=generator)
     return x_next
 
 
@@ -200,7 +193,7 @@ def feynman_kac_step(
 
 def steer(
     policy: DenoisingPolicy, cond: Tensor, reward_fn, adapter, cfg: SteeringConfig, *,
-    lam: float | None = None, generator: torch.Generator, action_reward=None,
+    guidance_weight: float = 1.0, generator: torch.Generator, action_reward=None,
 ) -> SteeringResult:
     """Sample one steered action chunk from the frozen ``policy``.
 
@@ -208,16 +201,19 @@ def steer(
     reward_fn: ``traj (B, T, 3) -> (B,)`` (e.g. ``lambda tr: prog.reward(stage, kp, tr)``);
         may be ``None`` when nothing needs a reward (no guidance, no FK, B = 1).
     adapter: ``actions (B, T, D) -> traj (B, T, 3)`` (``vls.policies.adapters``).
-    lam: guidance scale λ for this chunk (the controller's λ_t); ``None`` = ``cfg.lambda_max``.
+    guidance_weight: the controller's unitless weight ``w ∈ [0, 1]`` for this chunk
+        (``StageController.guidance_weight``: Eq. 8's sigmoid, 1 when not adaptive, 0 with
+        guidance off); the chunk is guided with ``λ = w · cfg.lambda_max``.
     generator: on ``cond.device``; the only source of randomness.
     action_reward: optional ``actions (B, T, D) -> (B,)`` added to ``reward_fn``'s value wherever
         it is used (guidance, FK, selection); trusted code such as
         ``vls.steering.grasp_hold.grasp_hold_reward``. Needs a ``reward_fn``.
     """
-    cfg.check_for(policy.kind)
-    lam = cfg.lambda_max if lam is None else float(lam)
-    if lam < 0:
-        raise ValueError(f"guidance scale lam must be >= 0, got {lam}")
+    cfg.check_for(policy.schedule)
+    w = float(guidance_weight)
+    if not 0.0 <= w <= 1.0:
+        raise ValueError(f"guidance_weight must be in [0, 1] (λ = w · steering.lambda_max), got {w}")
+    lam = w * cfg.lambda_max
     B, dev = cfg.batch_size, cond.device
     guide = cfg.guidance and lam > 0
     use_fk = cfg.fk and B > 1
@@ -241,7 +237,7 @@ def steer(
         task_space = TaskSpaceStep(policy, adapter, reward_fn, action_reward,
                                    damping=cfg.precondition_damping)
     grid = time_grid(policy, cfg.num_steps)
-    n_steps, M = len(grid), cfg.inner_steps(policy.kind)
+    n_steps, M = len(grid), cfg.inner_steps(policy.schedule)
     rbf_steps = round(cfg.rbf_early_fraction * n_steps) if cfg.rbf and cfg.rbf_coef > 0 else 0
     warnings: list[str] = []
 
