@@ -21,8 +21,11 @@ near ones. Writes to --out:
 
   keypoints.json  {"keypoints": [[x,y,z],...], "labels": [...], "pixels": [[u,v],...],
                    "objects": {name: MuJoCo body}, "centres": {name: [x,y,z]}}
-                  (a centre is the object's estimated middle; keypoints are surface points)
-  annotated.png   the first camera's RGB with numbered keypoint markers
+                  (a centre is the object's estimated middle; keypoints are surface points;
+                  "pixels" are the marker centres in annotated.png, which upscales the
+                  camera render to ~640 px wide: render pixel = (pixel + 0.5) / scale - 0.5)
+  annotated.png   the first camera's RGB with numbered keypoint markers and a legend below
+                  (index range -> object name)
   scene.xml       the compiled model (mujoco.mj_saveLastXML), objects at their reset poses
   state.json      {"qpos", "qvel", ...}: load scene.xml, set qpos, mj_forward -> the same scene
   config.yaml     the resolved PerceptionConfig
@@ -98,7 +101,7 @@ def format_table(kp) -> str:
 
 
 def run(args: argparse.Namespace) -> int:
-    from perception.annotate import annotate, save_png
+    from perception.annotate import annotate, annotation_scale, image_pixels, save_png
     from perception.pipeline import perceive_env
     from sim import make_env
     from vls.config import save_config
@@ -109,8 +112,13 @@ def run(args: argparse.Namespace) -> int:
     env = make_env(args.task, args.perturbation, args.seed)
     try:
         kp, frames = perceive_env(env, cfg, objects=args.objects)
-        (out / "keypoints.json").write_text(json.dumps(kp.to_json(), indent=1))
-        save_png(annotate(frames[kp.camera]["rgb"], kp.pixels), out / "annotated.png")
+        rgb = frames[kp.camera]["rgb"]
+        scale = annotation_scale(rgb.shape[1])
+        image = annotate(rgb, kp.pixels, scale=scale, labels=list(kp.labels))
+        doc = kp.to_json()
+        doc["pixels"] = image_pixels(kp.pixels, scale).tolist()  # the PNG's, not the render's
+        (out / "keypoints.json").write_text(json.dumps(doc, indent=1))
+        save_png(image, out / "annotated.png")
         write_scene(env, out)
         save_config(cfg, out / "config.yaml")
     finally:
