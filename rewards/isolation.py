@@ -9,17 +9,28 @@ handoff still stand), so the worker degrades instead of failing. Steps:
    be written to any file; SIGXFSZ is ignored so a write fails with EFBIG instead of killing),
    no core dumps, few file descriptors, CPU time (a lifetime cap; the worker lowers the soft
    limit per request);
-2. ``PR_SET_NO_NEW_PRIVS`` (required by the next two, and blocks set-uid escalation);
-3. a private network namespace (``unshare(CLONE_NEWNET)``, with a user namespace when not
+2. a private network namespace (``unshare(CLONE_NEWNET)``, with a user namespace when not
    root): no interface but a down loopback;
-4. Landlock (kernel >= 5.13): no file may be written, created, removed, renamed, truncated or
-   executed anywhere; with ABI >= 4 no TCP bind/connect; with ABI >= 6 no signals to and no
+3. privileges: a worker started as root becomes ``nobody`` (uid/gid 65534, no supplementary
+   groups), so files and processes of the parent's user (``/proc/<ppid>/environ`` with its API
+   keys, ``/proc/<ppid>/mem``, ``/etc/shadow``) are out of reach by plain permissions; every
+   worker also marks itself non-dumpable, so no sibling worker can read its memory;
+4. ``PR_SET_NO_NEW_PRIVS`` (required by the next two, and blocks set-uid escalation);
+5. Landlock (kernel >= 5.13): files may be read only beneath the interpreter's prefixes,
+   ``sys.path`` entries outside the project (site-packages), the ``rewards`` package and the
+   worker's own ``/proc/<pid>``; nothing may be written, created, removed, renamed, truncated
+   or executed anywhere; with ABI >= 4 no TCP bind/connect; with ABI >= 6 no signals to and no
    abstract unix sockets of processes outside the worker;
-5. a seccomp-BPF filter written here with ctypes (x86_64 and aarch64), synchronized to all
-   threads: sockets, exec, fork/vfork/process clones (threads stay allowed), ptrace, opening
-   files for writing, file removal/renaming/linking/permission changes, mount, io_uring, bpf,
-   perf events, keyrings, and signals to other processes fail with EPERM (clone3/openat2,
-   whose flags live in memory the filter cannot read, fail with ENOSYS so libc falls back).
+6. a seccomp-BPF filter written here with ctypes (x86_64 and aarch64), synchronized to all
+   threads: sockets, exec, fork/vfork/process clones (threads stay allowed), ptrace and other
+   processes' memory, opening files for writing, file removal/renaming/linking/permission
+   changes, mount, io_uring, bpf, perf events, keyrings, uid changes, and every signal syscall
+   (kill, tgkill, rt_sigqueueinfo, rt_tgsigqueueinfo) aimed at another process fail with
+   EPERM; tkill and pidfd signals always do (clone3/openat2, whose flags live in memory the
+   filter cannot read, fail with ENOSYS so libc falls back).
+
+Each layer can be switched off alone (``IsolationLimits.use_*``) so tests check what each
+one holds by itself.
 """
 
 from __future__ import annotations
@@ -45,8 +56,8 @@ class IsolationLimits:
     memory_mb: address space allowed on top of what the warmed-up worker already maps.
     cpu_seconds_lifetime: hard CPU-time cap for the worker's whole life (the pool retires a
     worker before it gets near it). max_open_files: file-descriptor limit above the ones
-    already open. use_seccomp/use_landlock/use_netns switch individual layers off for
-    debugging; they are on by default.
+    already open. use_seccomp/use_landlock/use_netns/use_privdrop switch individual layers off
+    for debugging and tests; they are on by default.
     """
 
     memory_mb: int = 2048
@@ -55,6 +66,7 @@ class IsolationLimits:
     use_seccomp: bool = True
     use_landlock: bool = True
     use_netns: bool = True
+    use_privdrop: bool = True
 
     def __post_init__(self):
         if self.memory_mb < 64:
@@ -99,8 +111,10 @@ def apply_isolation(limits: IsolationLimits | None = None) -> dict:
     report: dict[str, dict] = {"threads": {"ok": True, "count": len(os.listdir("/proc/self/task"))}}
     report["rlimits"] = _apply_rlimits(limits)
     libc = _libc()
-    report["no_new_privs"] = _no_new_privs(libc)
     report["netns"] = _netns(libc) if limits.use_netns else {"ok": False, "error": "disabled"}
+    report["privileges"] = _drop_privileges(libc) if limits.use_privdrop \
+        else {"ok": False, "error": "disabled"}
+    report["no_new_privs"] = _no_new_privs(libc)
     report["landlock"] = _landlock(libc) if limits.use_landlock else {"ok": False, "error": "disabled"}
     report["seccomp"] = _seccomp(libc) if limits.use_seccomp else {"ok": False, "error": "disabled"}
     for layer, entry in report.items():
@@ -153,6 +167,26 @@ def set_cpu_budget(seconds: float) -> None:
 
 
 PR_SET_NO_NEW_PRIVS = 38
+PR_SET_DUMPABLE = 4
+NOBODY = 65534
+
+
+def _drop_privileges(libc) -> dict:
+    """Become ``nobody`` when root; in every case become non-dumpable."""
+    try:
+        if os.geteuid() == 0:
+            os.setgroups([])
+            os.setresgid(NOBODY, NOBODY, NOBODY)
+            os.setresuid(NOBODY, NOBODY, NOBODY)
+            mode = f"root dropped to uid/gid {NOBODY}"
+        else:
+            mode = (f"unprivileged uid {os.geteuid()} (the parent's own user: Landlock's read "
+                    "rules keep its files and /proc entries out of reach)")
+    except OSError as exc:
+        return {"ok": False, "error": f"setresuid: {exc}"}
+    if libc.prctl(PR_SET_DUMPABLE, 0, 0, 0, 0) != 0:
+        return {"ok": False, "error": f"PR_SET_DUMPABLE: {_errno_text()}"}
+    return {"ok": True, "uid": os.geteuid(), "mode": mode}
 
 
 def _no_new_privs(libc) -> dict:
@@ -177,11 +211,15 @@ def _netns(libc) -> dict:
 # --- Landlock ---------------------------------------------------------------------------------
 
 SYS_LANDLOCK_CREATE_RULESET = 444  # same number on x86_64 and aarch64
+SYS_LANDLOCK_ADD_RULE = 445
 SYS_LANDLOCK_RESTRICT_SELF = 446
 LANDLOCK_CREATE_RULESET_VERSION = 1
+LANDLOCK_RULE_PATH_BENEATH = 1
 
 FS_EXECUTE = 1 << 0
 FS_WRITE_FILE = 1 << 1
+FS_READ_FILE = 1 << 2
+FS_READ_DIR = 1 << 3
 FS_REMOVE_DIR = 1 << 4
 FS_REMOVE_FILE = 1 << 5
 FS_MAKE_ALL = sum(1 << b for b in range(6, 13))  # char, dir, reg, sock, fifo, block, sym
@@ -193,11 +231,27 @@ SCOPE_ABSTRACT_UNIX = 1 << 0  # ABI 6
 SCOPE_SIGNAL = 1 << 1
 
 
+def readable_roots() -> list[str]:
+    """Folders the worker may read beneath: the interpreter's prefixes, ``sys.path`` entries
+    outside the project folder (the standard library, site-packages), the ``rewards`` package
+    and the worker's own ``/proc/<pid>``. Nothing else: not /etc, /home, /root or the
+    project's other files, and no other process's /proc entry."""
+    import sys
+
+    package = os.path.dirname(os.path.abspath(__file__))
+    project = os.path.dirname(package)
+    roots = {sys.prefix, sys.base_prefix, sys.exec_prefix, sys.base_exec_prefix, package,
+             f"/proc/{os.getpid()}"}
+    roots |= {p for p in sys.path if p and os.path.abspath(p) != project}
+    return sorted(r for r in roots if os.path.isdir(r))
+
+
 def _landlock(libc) -> dict:
     abi = libc.syscall(SYS_LANDLOCK_CREATE_RULESET, None, 0, LANDLOCK_CREATE_RULESET_VERSION)
     if abi < 0:
         return {"ok": False, "error": f"Landlock not supported: {_errno_text()}"}
-    fs = FS_EXECUTE | FS_WRITE_FILE | FS_REMOVE_DIR | FS_REMOVE_FILE | FS_MAKE_ALL
+    read = FS_READ_FILE | FS_READ_DIR
+    fs = FS_EXECUTE | FS_WRITE_FILE | read | FS_REMOVE_DIR | FS_REMOVE_FILE | FS_MAKE_ALL
     if abi >= 2:
         fs |= FS_REFER
     if abi >= 3:
@@ -214,18 +268,31 @@ def _landlock(libc) -> dict:
     fd = libc.syscall(SYS_LANDLOCK_CREATE_RULESET, buf, len(attr), 0)
     if fd < 0:
         return {"ok": False, "abi": abi, "error": f"create_ruleset: {_errno_text()}"}
+    roots = readable_roots()
     try:
-        # No rules are added: every handled access is denied everywhere; reads stay allowed.
+        for root in roots:  # the only rules: read beneath these folders
+            try:
+                root_fd = os.open(root, os.O_PATH | os.O_CLOEXEC)
+            except OSError:  # unreachable for this user anyway (e.g. below /root as nobody)
+                continue
+            try:
+                rule = ctypes.create_string_buffer(struct.pack("=Qi", read, root_fd), 12)
+                if libc.syscall(SYS_LANDLOCK_ADD_RULE, fd, LANDLOCK_RULE_PATH_BENEATH, rule,
+                                0) != 0:
+                    return {"ok": False, "abi": abi, "error": f"add_rule {root}: {_errno_text()}"}
+            finally:
+                os.close(root_fd)
         if libc.syscall(SYS_LANDLOCK_RESTRICT_SELF, fd, 0) != 0:
             return {"ok": False, "abi": abi, "error": f"restrict_self: {_errno_text()}"}
     finally:
         os.close(fd)
-    denied = ["write/create/remove/rename/truncate files", "execute files"]
+    denied = ["read outside the interpreter, site-packages and the rewards package",
+              "write/create/remove/rename/truncate files", "execute files"]
     if net:
         denied.append("TCP bind/connect")
     if scoped:
         denied.append("signals and abstract unix sockets outside the worker")
-    return {"ok": True, "abi": abi, "denied": denied}
+    return {"ok": True, "abi": abi, "denied": denied, "readable": roots}
 
 
 # --- seccomp-BPF ------------------------------------------------------------------------------
@@ -237,7 +304,7 @@ SYSCALLS = {
     "x86_64": {
         "socket": 41, "socketpair": 53, "connect": 42, "bind": 49, "listen": 50, "accept": 43,
         "accept4": 288, "execve": 59, "execveat": 322, "fork": 57, "vfork": 58, "ptrace": 101,
-        "kill": 62, "tkill": 200, "creat": 85, "unlink": 87, "unlinkat": 263, "rename": 82,
+        "tkill": 200, "kcmp": 312, "process_madvise": 440, "creat": 85, "unlink": 87, "unlinkat": 263, "rename": 82,
         "renameat": 264, "renameat2": 316, "mkdir": 83, "mkdirat": 258, "rmdir": 84,
         "link": 86, "linkat": 265, "symlink": 88, "symlinkat": 266, "chmod": 90, "fchmod": 91,
         "fchmodat": 268, "chown": 92, "fchown": 93, "lchown": 94, "fchownat": 260,
@@ -253,7 +320,7 @@ SYSCALLS = {
     "aarch64": {
         "socket": 198, "socketpair": 199, "connect": 203, "bind": 200, "listen": 201,
         "accept": 202, "accept4": 242, "execve": 221, "execveat": 281, "ptrace": 117,
-        "kill": 129, "tkill": 130, "unlinkat": 35, "renameat": 38, "renameat2": 276,
+        "tkill": 130, "kcmp": 272, "process_madvise": 440, "unlinkat": 35, "renameat": 38, "renameat2": 276,
         "mkdirat": 34, "linkat": 37, "symlinkat": 36, "fchmod": 52, "fchmodat": 53,
         "fchown": 55, "fchownat": 54, "truncate": 45, "ftruncate": 46, "mount": 40,
         "umount2": 39, "pivot_root": 41, "chroot": 51, "io_uring_setup": 425,
@@ -269,6 +336,11 @@ SYSCALLS = {
 ENOSYS_SYSCALLS = {"x86_64": {"clone3": 435, "openat2": 437},
                    "aarch64": {"clone3": 435, "openat2": 437}}
 CLONE_SYSCALL = {"x86_64": 56, "aarch64": 220}
+# Signal syscalls whose first argument is the target process: allowed only at the worker itself.
+SELF_SIGNAL_SYSCALLS = {
+    "x86_64": {"kill": 62, "tgkill": 234, "rt_sigqueueinfo": 129, "rt_tgsigqueueinfo": 297},
+    "aarch64": {"kill": 129, "tgkill": 131, "rt_sigqueueinfo": 138, "rt_tgsigqueueinfo": 240},
+}
 # (syscall number, index of the flags argument) for open-like calls checked for write flags.
 OPEN_SYSCALLS = {"x86_64": [(2, 1), (257, 2)], "aarch64": [(56, 2)]}
 
@@ -293,8 +365,9 @@ def _insn(code: int, jt: int, jf: int, k: int) -> bytes:
     return struct.pack("HBBI", code, jt, jf, k & 0xFFFFFFFF)
 
 
-def build_seccomp_filter(arch: str) -> bytes:
-    """The BPF program (a sequence of struct sock_filter) for ``arch``."""
+def build_seccomp_filter(arch: str, pid: int) -> bytes:
+    """The BPF program (a sequence of struct sock_filter) for ``arch``; signals may target
+    only process ``pid`` (the worker itself)."""
     prog = [
         _insn(BPF_LD_W_ABS, 0, 0, 4),                      # A = arch
         _insn(BPF_JEQ_K, 1, 0, AUDIT_ARCH[arch]),
@@ -307,6 +380,16 @@ def build_seccomp_filter(arch: str) -> bytes:
         prog += [_insn(BPF_JEQ_K, 0, 1, nr), _insn(BPF_RET_K, 0, 0, RET_ERRNO | EPERM)]
     for nr in sorted(ENOSYS_SYSCALLS[arch].values()):
         prog += [_insn(BPF_JEQ_K, 0, 1, nr), _insn(BPF_RET_K, 0, 0, RET_ERRNO | ENOSYS)]
+    for nr in sorted(SELF_SIGNAL_SYSCALLS[arch].values()):  # args[0] must be exactly pid
+        prog += [
+            _insn(BPF_JEQ_K, 0, 6, nr),
+            _insn(BPF_LD_W_ABS, 0, 0, 16),                 # low word of args[0]
+            _insn(BPF_JEQ_K, 0, 3, pid),
+            _insn(BPF_LD_W_ABS, 0, 0, 20),                 # high word of args[0]
+            _insn(BPF_JEQ_K, 0, 1, 0),
+            _insn(BPF_RET_K, 0, 0, RET_ALLOW),
+            _insn(BPF_RET_K, 0, 0, RET_ERRNO | EPERM),
+        ]
     # clone: allow only threads (CLONE_THREAD set in the low word of args[0]).
     prog += [
         _insn(BPF_JEQ_K, 0, 4, CLONE_SYSCALL[arch]),
@@ -335,21 +418,22 @@ def _seccomp(libc) -> dict:
     arch = platform.machine()
     if arch not in AUDIT_ARCH:
         return {"ok": False, "error": f"no seccomp table for architecture {arch}"}
-    code = build_seccomp_filter(arch)
+    code = build_seccomp_filter(arch, os.getpid())
     buf = ctypes.create_string_buffer(code, len(code))
     fprog = _SockFprog(len(code) // 8, ctypes.cast(buf, ctypes.c_void_p))
     rc = libc.syscall(SYS_SECCOMP[arch], SECCOMP_SET_MODE_FILTER, SECCOMP_FILTER_FLAG_TSYNC,
                       ctypes.byref(fprog))
     if rc != 0:
         return {"ok": False, "error": f"seccomp(SET_MODE_FILTER): {_errno_text()}"}
-    denied = sorted(SYSCALLS[arch]) + ["clone without CLONE_THREAD", "open/openat for writing"]
+    denied = sorted(SYSCALLS[arch]) + ["clone without CLONE_THREAD", "open/openat for writing"] \
+        + [f"{name} to another process" for name in sorted(SELF_SIGNAL_SYSCALLS[arch])]
     return {"ok": True, "arch": arch, "instructions": len(code) // 8, "denied": denied}
 
 
 def kernel_summary(report: dict) -> str:
     """One line per layer, for logs and the CLI."""
     lines = []
-    for layer in ("rlimits", "no_new_privs", "netns", "landlock", "seccomp"):
+    for layer in ("rlimits", "netns", "privileges", "no_new_privs", "landlock", "seccomp"):
         entry = report.get(layer, {})
         if entry.get("ok"):
             extra = entry.get("mode") or (f"ABI {entry['abi']}" if "abi" in entry else "")
