@@ -23,6 +23,7 @@ COMMANDS = {
     "replay": "replay",
     "eval": "evaluate",
     "bench": "bench",
+    "vlm": "vlm",
     "list": "listing",
     "docs": "docs",
 }

@@ -45,6 +45,11 @@ STOP = {"the", "a", "an", "please", "robot", "it", "of", "with", "your", "that",
 SELF_WORDS = {"gripper", "hand", "arm", "end", "effector", "ee", "tcp", "yourself"}
 LEVELS = {"top": 2, "upper": 2, "middle": 1, "center": 1, "centre": 1, "bottom": 0, "lower": 0}
 PARTS = {"drawer", "handle", "knob", "door", "lid", "button", "switch", "dial"}
+PART_OWNERS = {"drawer": {"cabinet", "drawer", "dresser", "desk"},
+               "knob": {"stove", "oven", "knob"}, "dial": {"stove", "oven"},
+               "door": {"cabinet", "microwave", "oven", "fridge", "door"},
+               "handle": {"cabinet", "drawer", "microwave", "door", "fridge"},
+               "lid": {"pot", "box", "jar"}, "button": {"microwave", "stove"}, "switch": {"stove", "lamp"}}
 SIDES = {"left", "right", "front", "back", "rear", "leftmost", "rightmost", "frontmost", "nearest",
          "farthest", "closest", "far", "near"}
 CONTAINERS = {"bowl", "basket", "drawer", "mug", "pot", "bin", "box", "tray", "cabinet", "jar",
@@ -113,8 +118,14 @@ class Scene:
         return float(np.linalg.norm(self.kp[idx, :2] - self.centre(name)[:2], axis=1).max())
 
 
+# verbs never name an object ("bring the gripper into contact with the cube")
+VERBISH = {"touch", "tap", "reach", "poke", "press", "contact", "hit", "approach", "nudge", "go", "point",
+           "put", "place", "move", "stack", "set", "drop", "bring", "carry", "transfer", "pick", "grab",
+           "grasp", "lift", "take", "open", "close", "shut", "push", "slide", "pull", "turn", "switch"}
+
+
 def content_words(words: list[str]) -> list[str]:
-    return [w for w in words if w not in STOP]
+    return [w for w in words if w not in STOP and w not in VERBISH]
 
 
 def match(words: list[str], scene: Scene, exclude: set[str] = frozenset()) -> list[str]:
@@ -176,6 +187,9 @@ def ground(words: list[str], scene: Scene, instruction: str, exclude: set[str] =
         named = " ".join(content_words(head)) or " ".join(words)
         raise VLMCannotAnswer(f"mock VLM: no object in the scene matches {named!r} from "
                               f"{instruction!r}; scene objects: {scene.objects}")
+    if len(cands) > 1 and not any(canon_word(w) in PARTS for w in head):
+        whole_objects = [o for o in cands if not scene.words[o] & PARTS]
+        cands = whole_objects or cands  # "the stove" is the stove, not its knob
     if len(cands) == 1:
         return Grounded(cands[0])
     exact = [o for o in cands if scene.words[o] == {canon_word(w) for w in content_words(head)}]
@@ -184,6 +198,9 @@ def ground(words: list[str], scene: Scene, instruction: str, exclude: set[str] =
         return Grounded(exact[0])
     if sides:
         return Grounded(_by_side(sides[0], cands, scene))
+    rest_content = content_words(rest)
+    if rest_content and set(rest_content) <= SIDES | {"side", "end", "one"}:  # "on the left"
+        return Grounded(_by_side(rest_content[0], cands, scene))
     if rel is None:
         raise VLMCannotAnswer(f"mock VLM: {' '.join(content_words(head))!r} in {instruction!r} is "
                               f"ambiguous: it could be any of {cands}; name it by a relation "
@@ -265,7 +282,8 @@ def _ground_part(part: list[str], owner: list[str], scene: Scene, instruction: s
                                            and w not in LEVELS]
     owners = match(owner_words, scene) if owner_words else []
     if not owner_words:  # "the drawer", "the knob": the one object that has such parts
-        owners = [o for o in scene.objects if scene.words[o] & {"cabinet", "stove", "drawer", "microwave"}]
+        kinds = PART_OWNERS.get(noun or "", set().union(*PART_OWNERS.values()))
+        owners = [o for o in scene.objects if scene.words[o] & kinds and not scene.words[o] & PARTS]
     if len(owners) != 1:
         raise VLMCannotAnswer(f"mock VLM: cannot tell whose {noun or 'part'} {' '.join(part + owner)!r} "
                               f"in {instruction!r} means; scene objects: {scene.objects}")

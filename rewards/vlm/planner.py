@@ -47,7 +47,7 @@ TOUCH_VERBS = {"touch", "tap", "reach", "poke", "press", "contact", "hit", "appr
 PLACE_VERBS = {"put", "place", "move", "stack", "set", "drop", "bring", "carry", "transfer", "lay",
                "position", "deposit", "take", "insert", "return", "relocate", "load", "store"}
 PICK_VERBS = {"pick", "grab", "grasp", "lift", "seize", "get", "fetch", "collect", "pickup", "raise", "hold"}
-OPEN_VERBS = {"open"}
+OPEN_VERBS = {"open", "pull"}
 CLOSE_VERBS = {"close", "shut"}
 PUSH_VERBS = {"push", "slide", "shove", "nudge"}
 TURN_VERBS = {"turn", "switch"}
@@ -131,14 +131,31 @@ def parse_goals(instruction: str, scene: Scene) -> list[Goal]:
     words = [w for w in tokens(instruction) if w not in ("please", "robot", "now", "can", "you", "could")]
     clauses = split_clauses(words)
     goals: list[Goal] = []
-    for clause in clauses:
+    for n, clause in enumerate(clauses):
         v = _verb_at(clause)
         if v is None:
             if goals:
                 raise VLMCannotAnswer(f"mock VLM: no verb in the part {' '.join(clause)!r} of {instruction!r}; {UNDERSTOOD}")
             raise VLMCannotAnswer(f"mock VLM: {instruction!r} names no action it knows; {UNDERSTOOD}")
+        later = clauses[n + 1:]
+        if later and not set(clause[v + 1:]) - PARTICLES:  # "reach out and touch the cube"
+            continue
+        if later and clause[v] in PICK_VERBS | {"take", "move", "carry"} and _places_it(later[0]):
+            # "pick up / take the bowl on the stove and put it on the plate": the first clause
+            # only says which object; its prepositions are relations, not a destination
+            goals.append(Goal("pick", _object(clause[v + 1:], instruction, scene, goals), words=clause))
+            continue
         goals.append(_parse_clause(clause, v, instruction, scene, goals))
     return _merge(goals)
+
+
+PARTICLES = {"out", "over", "up", "down", "ahead", "forward", "there", "here", "away", "please"}
+
+
+def _places_it(clause: list[str]) -> bool:
+    """The clause puts "it" somewhere ("place it on the plate", "then set it down on ...")."""
+    v = _verb_at(clause)
+    return v is not None and clause[v] in PLACE_VERBS and any(w in PRONOUNS for w in clause[v + 1:v + 3])
 
 
 def _previous_object(goals: list[Goal]) -> Grounded | None:
@@ -171,11 +188,14 @@ def _parse_clause(clause: list[str], v: int, instruction: str, scene: Scene, goa
         obj_words = [w for w in rest if w not in ("on", "off", "up")]
         return Goal("turn_on" if on else "turn_off", _switch(obj_words, instruction, scene), words=clause)
     if verb in OPEN_VERBS | CLOSE_VERBS:
+        rest = [w for w in rest if w not in ("open", "shut", "closed", "out", "wide", "all", "way")]
         target = _object(rest, instruction, scene, goals)
         return Goal("open" if verb in OPEN_VERBS else "close", target, words=clause)
     if verb in PUSH_VERBS and not (verb == "nudge" and not _has_direction(rest)):
         return _push_goal(rest, instruction, scene, goals, clause)
-    if verb in PLACE_VERBS or verb in PICK_VERBS:
+    if verb in PICK_VERBS and verb not in PLACE_VERBS:  # "pick up the bowl on the stove": a relation
+        return Goal("pick", _object(rest, instruction, scene, goals), words=clause)
+    if verb in PLACE_VERBS:
         found = _find_last_prep(rest, 0)
         if found is not None:
             at, length = found
