@@ -36,7 +36,7 @@ system-deps:
 
 demo: $(STAMP)
 	$(BIN)/vls run --task touch_cube --instruction "touch the red cube" --method vls \
-	  --episodes 2 --seed 0 --out outputs/demo
+	  --episodes 2 --seed 0 --out outputs/demo --overwrite
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
