@@ -203,12 +203,17 @@ class VLMClient:
             first_hash = first_hash or exchange.request_hash
             line = col = detail = None
             try:
-                source = extract_code(reply)
+                if spec_mode:
+                    source = compile_spec(extract_spec(reply), request)  # trusted compiler
+                else:
+                    source = extract_code(reply)
                 exchange.program = source
                 program = compile_program(source, num_keypoints=request.num_keypoints,
                                           horizon=request.horizon, pool=self.pool)
             except NoCodeFound as e:
                 reason, message = "format", str(e)
+            except SpecInvalid as e:
+                reason, message = "spec", str(e)
             except ProgramRejected as e:
                 reason, message = e.reason, _rejection_message(e)
                 line, col = getattr(e, "line", None), getattr(e, "col", None)
