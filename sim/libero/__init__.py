@@ -82,9 +82,28 @@ def factory(task: str, perturbation: str = "none", seed: int = 0, *, instruction
                        task_name=task, perturbation=perturbation, **options)
 
 
+def targets(task: str, instruction: str = "", explicit: dict[str, str] | None = None
+            ) -> dict[str, str] | None:
+    """What an episode of ``task`` is judged against, known without a scene: ``explicit``
+    targets, else None (the BDDL goal, resolved by the world at reset: object names are numbered
+    by the layout, so they are not known before the scene exists). The instruction does not
+    change LIBERO's goal (the benchmark's checker decides success)."""
+    parse_task(task)
+    return dict(explicit) if explicit else None
+
+
+def action_space(task: str):
+    """LIBERO's OSC_POSE actions: ``sim.libero.world.ACTION_SPACE`` (the same for every task)."""
+    parse_task(task)
+    from sim.libero.world import ACTION_SPACE
+
+    return ACTION_SPACE
+
+
 def register() -> None:
     """Add the ``libero`` world to ``sim.world.WORLDS`` (idempotent)."""
     from sim.world import WORLDS, register_world
 
     if "libero" not in WORLDS:
-        register_world("libero", factory, tasks=tasks, perturbations=perturbations)
+        register_world("libero", factory, tasks=tasks, perturbations=perturbations,
+                       targets=targets, action_space=action_space)

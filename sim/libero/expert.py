@@ -1,0 +1,273 @@
+"""Scripted expert for LIBERO pick-and-place tasks ("pick up the black bowl … and place it on the
+plate") on OSC_POSE actions.
+
+It grasps the target bowl by its rim: of the four rim points on the diameters along and across
+the fingers' closing axis (the hand yawed 0 or 90 degrees), it takes the one whose outer finger
+is least obstructed (vertical rays: drawer walls, cabinet sides), then the one farthest from
+other objects; the hand hovers over it, descends, closes, lifts, carries the bowl until the
+*bowl's* centre is over the plate's centre, lowers it and lets go. Every phase is a proportional controller on
+the EE position that puts the OSC goal at the phase's target (``a = err / OSC_STEP``, clipped),
+with the orientation held at the home orientation. Targets come from the world's object poses
+(simulator state: the expert is privileged; policies are not).
+
+The interface mirrors ``sim.expert.ScriptedExpert`` (``reset``, ``act``, ``observe``, ``done``,
+``failed``, ``phase``, ``in_transit``), so ``sim.demos.record_demo`` records it unchanged.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass
+
+import numpy as np
+
+logger = logging.getLogger(__name__)
+
+OSC_STEP = 0.05                  # OSC_POSE output_max: metres of goal offset per unit action
+OSC_ROT_STEP = 0.5               # radians of goal rotation per unit rotation action
+
+
+@dataclass
+class LiberoExpertConfig:
+    """Geometry and gains of the bowl-on-plate script (metres, steps).
+
+    rim_radius: horizontal distance from the bowl's centre to where the fingers pinch the wall.
+    grasp_height: EE height above the bowl's origin (its bottom) at the grasp.
+    hover: EE height above the bowl's rim while approaching.
+    carry_clearance: bowl bottom height above the plate while carrying (and above any support).
+    place_height: bowl bottom height above the plate's origin at release.
+    max_action: bound on each position entry of the action.
+    tol / place_tol: position tolerance of a phase's target / of the bowl over the plate.
+    close_steps / release_steps: steps holding the gripper command.
+    phase_steps: a phase that has not converged by then moves on (or fails, for the grasp).
+    retries: how many times a missed grasp is retried from the approach.
+    """
+
+    rim_radius: float = 0.048
+    grasp_height: float = 0.035
+    hover: float = 0.08
+    carry_clearance: float = 0.10
+    place_height: float = 0.02
+    max_action: float = 1.0
+    tol: float = 0.006
+    place_tol: float = 0.006
+    close_steps: int = 12
+    release_steps: int = 8
+    phase_steps: int = 80
+    retries: int = 1
+    rot_gain: float = 1.0
+
+    def __post_init__(self) -> None:
+        for name in ("rim_radius", "grasp_height", "hover", "carry_clearance", "tol", "place_tol"):
+            if getattr(self, name) <= 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+        if not 0 < self.max_action <= 1:
+            raise ValueError(f"max_action must be in (0, 1], got {self.max_action}")
+
+
+PHASES = ("approach", "descend", "close", "lift", "carry", "lower", "release", "retreat", "done")
+
+
+class LiberoExpert:
+    """Bowl-on-plate script for a ``sim.libero.world.LiberoWorld``; see the module docstring."""
+
+    def __init__(self, world, config: LiberoExpertConfig | None = None):
+        self.world = world
+        self.cfg = config or LiberoExpertConfig()
+        self.reset()
+
+    # ------------------------------------------------------------------ state
+    def reset(self) -> None:
+        w = self.world
+        roles = list(w.task.targets.values())
+        self.bowl, self.plate = roles[0], roles[1]
+        self.phase = "approach"
+        self.phase_step = 0
+        self.failed: str | None = None
+        self.retries_left = self.cfg.retries
+        self.home_quat = w.ee_quat()
+        self.yaw, self.axis = self._choose_grasp()
+        self.bowl_z0 = float(w.object_position(self.bowl)[2])
+
+    @property
+    def done(self) -> bool:
+        return self.phase == "done" or self.failed is not None
+
+    @property
+    def in_transit(self) -> bool:
+        """Free-space phases (where recording noise would not spoil the demo)."""
+        return self.phase in ("approach", "carry", "retreat")
+
+    def _finger_axis_home(self) -> np.ndarray:
+        """Unit xy direction the fingers close along at the home orientation (world frame)."""
+        import mujoco
+
+        w = self.world
+        ids = [mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, n)
+               for n in ("gripper0_leftfinger", "gripper0_rightfinger")]
+        if min(ids) < 0:
+            return np.array([0.0, 1.0])
+        v = w.data.xpos[ids[1]][:2] - w.data.xpos[ids[0]][:2]
+        return v / max(float(np.linalg.norm(v)), 1e-9)
+
+    def _obstruction(self, point: np.ndarray, axis: np.ndarray) -> float:
+        """Height [m] above the grasp point of the highest thing (other than the bowl) under
+        the outer finger when the hand grasps at ``point`` (3,) closing along ``axis`` (2,):
+        vertical rays onto a few points of the finger's footprint."""
+        import mujoco
+
+        w = self.world
+        m, d = w.model, w.data
+        bowl_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, w.objects[self.bowl])
+        perp = np.array([-axis[1], axis[0]])
+        groups = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)     # robosuite collision geoms
+        geom = np.zeros(1, dtype=np.int32)
+        worst = -1.0
+        for along in (0.03, 0.045, 0.06):
+            for across in (-0.012, 0.0, 0.012):
+                xy = point[:2] + along * axis + across * perp
+                start = np.array([xy[0], xy[1], point[2] + 0.3])
+                dist = mujoco.mj_ray(m, d, start, np.array([0.0, 0.0, -1.0]), groups, 1, bowl_body, geom)
+                if dist >= 0:
+                    worst = max(worst, float(start[2] - dist - point[2]))
+        return worst
+
+    def _choose_grasp(self) -> tuple[float, np.ndarray]:
+        """(yaw [rad] about world z from the home orientation, finger axis (2,) pointing from the
+        bowl's centre to the rim point): the rim point whose outer finger is least obstructed
+        (drawer walls, cabinet sides), ties broken by the distance to other objects."""
+        w, cfg = self.world, self.cfg
+        c = w.object_position(self.bowl)
+        f0 = self._finger_axis_home()
+        others = [w.object_position(n)[:2] for n in w.objects if n != self.bowl]
+        best = None
+        for yaw in (0.0, np.pi / 2):
+            cy, sy = np.cos(yaw), np.sin(yaw)
+            f = np.array([cy * f0[0] - sy * f0[1], sy * f0[0] + cy * f0[1]])
+            for s in (1.0, -1.0):
+                axis = s * f
+                p = c + np.r_[cfg.rim_radius * axis, cfg.grasp_height]
+                blocked = max(self._obstruction(p, axis), -0.02)
+                clearance = min((float(np.linalg.norm(p[:2] - o)) for o in others), default=1.0)
+                key = (round(blocked, 2), -min(clearance, 0.15), yaw)
+                if best is None or key < best[0]:
+                    best = (key, yaw, axis)
+        return float(best[1]), best[2]
+
+    def _grasp_point(self) -> np.ndarray:
+        c = self.world.object_position(self.bowl)
+        return c + np.r_[self.cfg.rim_radius * self.axis, self.cfg.grasp_height]
+
+    def _set_phase(self, phase: str) -> None:
+        logger.debug("expert phase %s -> %s", self.phase, phase)
+        self.phase, self.phase_step = phase, 0
+
+    # ------------------------------------------------------------------ control
+    def _rotation_action(self) -> np.ndarray:
+        from scipy.spatial.transform import Rotation
+
+        cur = Rotation.from_quat(self.world.ee_quat())
+        target = Rotation.from_rotvec([0.0, 0.0, self.yaw]) * Rotation.from_quat(self.home_quat)
+        err = (target * cur.inv()).as_rotvec()
+        return np.clip(self.cfg.rot_gain * err / OSC_ROT_STEP, -0.3, 0.3)
+
+    def _move(self, target: np.ndarray, gripper: float) -> np.ndarray:
+        err = target - self.world.ee_position()
+        a = np.zeros(7)
+        a[:3] = np.clip(err / OSC_STEP, -self.cfg.max_action, self.cfg.max_action)
+        a[3:6] = self._rotation_action()
+        a[6] = gripper
+        return a
+
+    def _carry_target(self) -> np.ndarray:
+        """EE target that puts the carried bowl's centre over the plate's centre."""
+        plate = self.world.object_position(self.plate)
+        return np.array([plate[0] + self.hold[0], plate[1] + self.hold[1], self.carry_z])
+
+    def act(self) -> np.ndarray:
+        """The next action ``(7,)`` for the current phase."""
+        w, cfg = self.world, self.cfg
+        ee = w.ee_position()
+        if self.phase == "approach":
+            g = self._grasp_point()
+            hover_z = max(g[2] - cfg.grasp_height + 0.053 + cfg.hover, ee[2] if self.phase_step < 3 else 0)
+            return self._move(np.array([g[0], g[1], hover_z]), -1.0)
+        if self.phase == "descend":
+            return self._move(self._grasp_point(), -1.0)
+        if self.phase == "close":
+            return self._move(self.grasp_ee, 1.0)
+        if self.phase == "lift":
+            return self._move(np.array([self.grasp_ee[0], self.grasp_ee[1], self.carry_z]), 1.0)
+        if self.phase == "carry":
+            return self._move(self._carry_target(), 1.0)
+        if self.phase == "lower":
+            bowl, plate = w.object_position(self.bowl), w.object_position(self.plate)
+            t = np.array([ee[0] + plate[0] - bowl[0], ee[1] + plate[1] - bowl[1],
+                          ee[2] + (plate[2] + cfg.place_height - bowl[2])])
+            return self._move(t, 1.0)
+        if self.phase == "release":
+            return self._move(self.release_ee, -1.0)
+        if self.phase == "retreat":
+            return self._move(self.release_ee + np.array([0.0, 0.0, 0.08]), -1.0)
+        a = np.zeros(7)
+        a[6] = -1.0
+        return a
+
+    def observe(self) -> None:
+        """Advance the phase from the world's state after the last step."""
+        w, cfg = self.world, self.cfg
+        self.phase_step += 1
+        ee = w.ee_position()
+        timeout = self.phase_step >= cfg.phase_steps
+        if self.phase == "approach":
+            g = self._grasp_point()
+            aligned = np.abs(self._rotation_action()).max() < 0.08
+            if (np.linalg.norm(ee[:2] - g[:2]) < cfg.tol * 1.5 and aligned) or timeout:
+                self._set_phase("descend")
+        elif self.phase == "descend":
+            if np.linalg.norm(ee - self._grasp_point()) < cfg.tol or timeout:
+                self.grasp_ee = ee.copy()
+                self.grasp_bowl_z = float(w.object_position(self.bowl)[2])
+                self._set_phase("close")
+        elif self.phase == "close":
+            if self.phase_step >= cfg.close_steps:
+                plate_z = float(w.object_position(self.plate)[2])
+                bowl = w.object_position(self.bowl)
+                # carry high enough that the bowl's bottom clears the plate and its own support
+                self.carry_z = ee[2] + max(plate_z + cfg.carry_clearance, bowl[2] + 0.06) - bowl[2]
+                self._set_phase("lift")
+        elif self.phase == "lift":
+            lifted = w.object_position(self.bowl)[2] - self.bowl_z0
+            if abs(ee[2] - self.carry_z) < 0.02 or timeout:
+                if lifted < 0.03:
+                    self._missed("the bowl did not come up with the gripper")
+                else:
+                    self.hold = (ee - w.object_position(self.bowl))[:2]
+                    self._set_phase("carry")
+        elif self.phase == "carry":
+            bowl, plate = w.object_position(self.bowl), w.object_position(self.plate)
+            if ee[2] - bowl[2] > self.grasp_ee[2] - self.grasp_bowl_z + 0.03:
+                self._missed("the bowl slipped out while carried")
+            elif np.linalg.norm(bowl[:2] - plate[:2]) < cfg.place_tol or timeout:
+                self._set_phase("lower")
+        elif self.phase == "lower":
+            bowl, plate = w.object_position(self.bowl), w.object_position(self.plate)
+            if bowl[2] - plate[2] < cfg.place_height + 0.005 or timeout:
+                self.release_ee = ee.copy()
+                self._set_phase("release")
+        elif self.phase == "release":
+            if self.phase_step >= cfg.release_steps:
+                self._set_phase("retreat")
+        elif self.phase == "retreat":
+            if ee[2] > self.release_ee[2] + 0.06 or timeout:
+                self._set_phase("done")
+
+    def _missed(self, why: str) -> None:
+        if self.retries_left > 0:
+            self.retries_left -= 1
+            self.yaw, self.axis = self._choose_grasp()
+            self.bowl_z0 = float(self.world.object_position(self.bowl)[2])
+            logger.debug("expert retry: %s", why)
+            self._set_phase("approach")
+        else:
+            self.failed = why
