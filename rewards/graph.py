@@ -169,8 +169,7 @@ def graph_rejection(exc: GraphError, stage: int, name: str) -> ProgramRejected:
     a size that depends on data), ``contract`` (an index not provably in range) or
     ``forbidden`` (an op or argument outside the table)."""
     if isinstance(exc, GraphTooLarge):
-        return ProgramRejected("resource", f"{name}: traced graph too large: {exc}",
-                               stage=stage)
+        return ProgramRejected("resource", f"{name}: {exc}", stage=stage)
     if isinstance(exc, IndexOutOfRange):
         return ProgramRejected("contract", f"{name}: {exc}", stage=stage)
     return ProgramRejected("forbidden", f"{name}: {exc}", stage=stage)
@@ -682,7 +681,7 @@ def _check_shapes(nodes: list[_Node], constants: dict, inputs: tuple, float_dtyp
             if node.fn is not operator.getitem and node.fn._opname in DISTANCE_OPS:
                 work += 3 * out_numel * args[0].shape[-1]
             if elements > limits.max_total_elements:
-                raise GraphTooLarge(f"the graph's tensors would hold more than "
+                raise GraphTooLarge(f"the traced graph's tensors would hold more than "
                                     f"{limits.max_total_elements} elements per particle")
             problem = ranges.step(node.name, node.fn, node.args, node.kwargs, args, value)
             if problem:
@@ -690,7 +689,7 @@ def _check_shapes(nodes: list[_Node], constants: dict, inputs: tuple, float_dtyp
             env[node.name] = value
         work += flops.get_total_flops()
     if work > limits.max_work:
-        raise GraphTooLarge(f"the graph would cost about {work:.3g} FLOPs per particle, more "
+        raise GraphTooLarge(f"the traced graph would cost about {work:.3g} FLOPs per particle, more "
                             f"than the limit of {limits.max_work:.3g}; a reward needs few "
                             "small operations (no large matrix products)")
     return GraphCost(len(nodes), elements, work)

@@ -12,9 +12,11 @@ DESCRIPTION = """\
 Run a reward program (the VLS paper's format: `num_stages = N` and
 stageN_guidance(keypoints, action_sequence) functions) through the sandbox: the static gate,
 the locked-down worker process that probes every stage, and the traced-graph handoff. Prints
-ACCEPTED with each stage's reward and gradient norm on a probe scene (exit 0), or REJECTED with
-the reason (syntax, structure, forbidden, resource, contract, runtime) and a message naming the
-line and column (exit 1).
+ACCEPTED with each stage's reward and gradient norm on a probe scene and what one reward call
+costs this process (work and tensor elements per particle, milliseconds of a reward+gradient
+call at the deployment batch) (exit 0), or REJECTED with the reason (syntax, structure,
+forbidden, resource, contract, runtime) and a message naming the line and column (exit 1).
+A sandbox that cannot start is an error (exit 2).
 
 example:
   vls check-program my_reward.py --keypoints 15 --horizon 16
@@ -45,7 +47,7 @@ def run(args) -> int:
 
     from rewards import ProgramRejected, compile_program
     from rewards.isolation import kernel_summary
-    from rewards.pool import SandboxConfig, WorkerPool
+    from rewards.pool import SandboxConfig, WorkerPool, WorkerStartError
     from rewards.static_check import check_source
     from vls.config import build_config
 
@@ -75,6 +77,10 @@ def run(args) -> int:
                 if rej.detail:
                     print(rej.detail)
             return 1
+        except WorkerStartError as exc:
+            print(f"vls check-program: error: the sandbox could not start: {exc}",
+                  file=sys.stderr)
+            return 2
     finally:
         if pool is not None:
             pool.close()
@@ -83,7 +89,8 @@ def run(args) -> int:
     if args.json:
         print(json.dumps({"accepted": True, "num_stages": prog.num_stages,
                           "trusted": prog.trusted, "validation_seconds": prog.validation_seconds,
-                          "stages": stats, "isolation": prog.isolation}))
+                          "stages": stats, "costs": prog.costs,
+                          "isolation": prog.isolation}))
         return 0
     mode = "trusted, in-process" if prog.trusted else "sandboxed, graph replay"
     print(f"ACCEPTED: {prog.num_stages} stage(s), {mode}, validated in "
@@ -94,6 +101,10 @@ def run(args) -> int:
     for row in stats:
         print(f"{row['stage']:>5}  {row['mean_reward']:>12.5g}  {row['min_reward']:>10.4g}  "
               f"{row['max_reward']:>10.4g}  {row['grad_norm']:>10.4g}")
+    for stage, cost in enumerate(prog.costs, start=1):
+        print(f"stage {stage} cost: {cost['work']} FLOP-equivalents and {cost['elements']} "
+              f"tensor elements per particle, {cost['nodes']} ops; reward+gradient at "
+              f"B={cost['batch']}: {cost['reward_ms']:.2f} ms")
     if prog.isolation:
         print("sandbox: " + "; ".join(kernel_summary(prog.isolation).splitlines()))
     return 0
