@@ -43,7 +43,7 @@ from sim.world import ActionSpace
 
 logger = logging.getLogger(__name__)
 
-MAX_OBJECTS = 6
+MAX_OBJECTS = 8                         # libero_spatial: 5 objects + 2 fixtures (tabletop: 6)
 SETTLE_STEPS = 10
 CONTROL_DT = 0.05                       # robosuite control_freq 20 Hz
 # measured: steady EE speed per unit position command (sim.libero.world.measure_delta_scale,
