@@ -133,15 +133,17 @@ def match(words: list[str], scene: Scene, exclude: set[str] = frozenset()) -> li
     content = [w for w in content_words(words) if w not in SELF_WORDS]
     if not content:
         return []
-    out = []
+    scored = []
     for obj in scene.objects:
         if obj in exclude:
             continue
         ow = scene.words[obj]
         hits = [canon_word(w) in ow for w in content]
-        if all(hits) or (any(hits) and all(h or w in SOFT for h, w in zip(hits, content, strict=True))):
-            out.append(obj)
-    return out
+        soft = [w in SOFT or w in SIDES or w in LEVELS for w in content]
+        if any(h and not s for h, s in zip(hits, soft, strict=True)) and all(h or s for h, s in zip(hits, soft, strict=True)):
+            scored.append((sum(hits), obj))
+    best = max((n for n, _ in scored), default=0)
+    return [obj for n, obj in scored if n == best]  # "middle drawer": the label that has "middle"
 
 
 # relation words that end an object's own name inside a phrase ("the bowl next to the plate")
