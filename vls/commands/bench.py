@@ -9,13 +9,10 @@ from __future__ import annotations
 import argparse
 import cProfile
 import io
-import json
 import logging
 import pstats
-import statistics
 import time
-from dataclasses import dataclass, replace
-from pathlib import Path
+from dataclasses import dataclass
 from typing import Any
 
 from vls.cli import add_common
@@ -37,21 +34,24 @@ OTHERS = {"perception": "bench_perception", "sim": "bench_sim", "base": "bench_b
           "sandbox": "bench_sandbox"}
 
 LATENCY_DESCRIPTION = """\
-Time one action chunk from the frozen base policy alone (B particles, plain sampler) and with
-steering (the --method, default vls-no-mcmc: gradient guidance + RBF + FK, one update per step),
-interleaved in one run at the same B, horizon and step count, and report medians and their
-ratio. The policy is the bundled checkpoint (--checkpoint NAME|DIR, default <policy>_touch_cube);
-without one, an untrained network of the same architecture (same cost), or --toy for the
-analytic Gaussian-mixture policy. The reward is a touch-the-red-cube program compiled by the
-sandbox (rewards.compile_program) scored through the joint->EE adapter; when the sandbox is
-unavailable the same program runs as direct torch code. A torch.profiler table and a phase
-breakdown of the steered chunk say where the time goes.
+Time one action chunk of the frozen base policy alone (B particles, plain sampler: 'base') and
+of each steered method in --compare (default base,vls,vls-no-mcmc), interleaved in one run at
+the same B, horizon and step count, and report medians, ratios to base, a per-phase profile
+(network, reward + FK, repulsion, resampling, other), the overlap measurement (share of control
+steps the robot would wait with the next chunk computed after / while the current one executes)
+and, with --results FILE (an eval results.json), a success-vs-latency table. The policy is the
+bundled checkpoint (--checkpoint NAME|DIR, default <policy>_touch_cube); without one, an
+untrained network of the same architecture (same cost), or --toy for the analytic
+Gaussian-mixture policy. The reward is a touch-the-red-cube program compiled by the sandbox
+(rewards.compile_program) scored through the joint->EE adapter; when the sandbox is unavailable
+the same program runs as direct torch code. See vls/commands/bench_latency.py.
 
 Steering options: --preset NAME (default tabletop, the one `vls run` uses; calvin, libero_pro,
 real_world: the paper's Table 2 columns), then --config FILE and --set steering.KEY=VALUE.
---B and --steps always win over the preset, so both sides run the same batch and step count.
-Writes DIR/latency.json {device, B, T, steps, unsteered_ms, steered_ms, ratio, ...},
-DIR/profile.txt and DIR/config.yaml.
+--B and --steps always win over the preset, so every side runs the same batch and step count.
+Writes DIR/latency.json {device, B, T, steps, unsteered_ms, steered_ms, ratio (of --method),
+methods: {name: {median_ms, ratio, phases_ms, overlap, ...}}, ...}, DIR/profile.txt and
+DIR/config.yaml.
 
 example:
   vls bench latency --policy diffusion --device cpu --B 20 --T 16 --steps 10 --out outputs/bench
@@ -125,8 +125,9 @@ def _latency_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--T", type=int, default=16,
                         help="chunk horizon (default 16; a checkpoint fixes its own)")
     parser.add_argument("--steps", type=int, default=10, help="denoising steps (default 10)")
-    parser.add_argument("--method", default="vls-no-mcmc",
-                        help="steered method (default vls-no-mcmc; see vls.steering.methods)")
+    parser.add_argument("--method", default="vls",
+                        help="the steered method latency.json's steered_ms / ratio report (default "
+                             "vls; see vls.steering.methods); --compare times others beside it")
     parser.add_argument("--preset", default="tabletop",  # names checked by load_preset (no torch here)
                         help="steering preset the steered side starts from: tabletop (default), "
                              "calvin, libero_pro or real_world")
@@ -135,6 +136,9 @@ def _latency_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--threads", type=int, default=1,
                         help="torch CPU threads (default 1; this machine's cores are shared)")
     parser.add_argument("--no-profile", action="store_true", help="skip the profiler pass")
+    from vls.commands.bench_latency import add_arguments as add_latency_arguments
+
+    add_latency_arguments(parser)
     add_common(parser, out="outputs/bench")
 
 
@@ -144,83 +148,9 @@ def run(args: argparse.Namespace) -> int:
     from vls.commands.checks import check_device
 
     check_device(args.device)
-    import torch
+    from vls.commands.bench_latency import run_latency
 
-    from vls.config import build_config, save_config, to_dict
-    from vls.steering import SteeringConfig, load_preset, resolve_method
-
-    torch.manual_seed(args.seed)
-    if args.threads < 1:
-        raise ValueError(f"--threads must be >= 1, got {args.threads}")
-    torch.set_num_threads(args.threads)
-    for name in ("B", "T", "steps", "repeats"):
-        if getattr(args, name) < 1:
-            raise ValueError(f"--{name} must be >= 1, got {getattr(args, name)}")
-    overrides = [o.removeprefix("steering.") for o in args.overrides]
-    file_cfg = _steering_section(args.config)
-    preset, _ = load_preset(args.preset)
-    steering = build_config(SteeringConfig, None, overrides, base={**to_dict(preset), **file_cfg})
-    steering = replace(steering, batch_size=args.B, num_steps=args.steps)
-    device = torch.device(args.device)
-
-    policy, policy_name = _policy(args, device)
-    T = policy.horizon
-    cond, adapter, reward_fn, reward_name = _task_pieces(args, policy, device)
-    steered_cfg, _ = resolve_method(args.method, steering)
-    steered_cfg = replace(steered_cfg, batch_size=args.B)
-    plain_cfg = replace(steering, guidance=False, fk=False, rbf=False, mcmc_steps=1,
-                        select="sample")
-
-    from vls.steering import steer
-
-    def chunk(cfg, rfn, seed: int) -> None:
-        gen = torch.Generator(device=device).manual_seed(seed)
-        steer(policy, cond, rfn, adapter if rfn is not None else None, cfg, generator=gen)
-
-    def plain(seed):
-        chunk(plain_cfg, None, seed)
-
-    def steered(seed):
-        chunk(steered_cfg, reward_fn, seed)
-
-    for i in range(args.warmup):
-        plain(args.seed + i)
-        steered(args.seed + i)
-    times = {"unsteered": [], "steered": []}
-    for i in range(args.repeats):  # interleaved, so drift hits both sides alike
-        seed = args.seed + 1000 + i
-        times["unsteered"].append(_timed(plain, seed, device))
-        times["steered"].append(_timed(steered, seed, device))
-    un_ms = statistics.median(times["unsteered"])
-    st_ms = statistics.median(times["steered"])
-
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    profile_text, phases = ("", {})
-    if not args.no_profile:
-        profile_text, phases = _profile(steered, args.seed, device)
-        (out / "profile.txt").write_text(profile_text)
-    result = {
-        "device": str(device), "B": args.B, "T": T, "steps": args.steps,
-        "unsteered_ms": round(un_ms, 3), "steered_ms": round(st_ms, 3),
-        "ratio": round(st_ms / un_ms, 3),
-        "method": args.method, "preset": args.preset, "policy": policy_name, "reward": reward_name,
-        "mcmc_steps": steered_cfg.inner_steps(policy.schedule), "repeats": args.repeats,
-        "unsteered_ms_all": [round(t, 3) for t in times["unsteered"]],
-        "steered_ms_all": [round(t, 3) for t in times["steered"]],
-        "phases_ms": {k: round(v, 3) for k, v in phases.items()},
-        "threads": torch.get_num_threads(),
-    }
-    (out / "latency.json").write_text(json.dumps(result, indent=2) + "\n")
-    save_config(BenchConfig(steering=steered_cfg, preset=args.preset, policy=policy_name, method=args.method,
-                            device=str(device), B=args.B, T=T, steps=args.steps,
-                            repeats=args.repeats, warmup=args.warmup, seed=args.seed),
-                out / "config.yaml")
-    print(_table(result, phases, st_ms))
-    if profile_text:
-        print(profile_text)
-    print(f"wrote {out / 'latency.json'}")
-    return 0
+    return run_latency(args)
 
 
 def _steering_section(path: str | None) -> dict:
@@ -357,22 +287,3 @@ def _profile(steered, seed: int, device) -> tuple[str, dict[str, float]]:
     text = ("torch.profiler, one steered chunk (sorted by CPU time):\n" + table
             + "\ncProfile, one steered chunk (cumulative):\n" + buf.getvalue())
     return text, phases
-
-
-def _table(result: dict, phases: dict[str, float], steered_ms: float) -> str:
-    lines = [
-        f"policy: {result['policy']}   reward: {result['reward']}   device: {result['device']}",
-        f"B={result['B']} T={result['T']} steps={result['steps']} method={result['method']} "
-        f"(M={result['mcmc_steps']})",
-        "",
-        f"{'':<12}{'median ms':>12}",
-        f"{'unsteered':<12}{result['unsteered_ms']:>12.2f}",
-        f"{'steered':<12}{result['steered_ms']:>12.2f}",
-        f"{'ratio':<12}{result['ratio']:>12.2f}",
-    ]
-    if phases:
-        lines += ["", f"{'phase (profiled chunk)':<26}{'ms':>10}{'share':>8}"]
-        total = sum(phases.values()) or 1.0
-        for key, ms in sorted(phases.items(), key=lambda kv: -kv[1]):
-            lines.append(f"{key:<26}{ms:>10.2f}{ms / total:>8.0%}")
-    return "\n".join(lines) + "\n"

@@ -10,7 +10,7 @@ and baselines into configs.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
 
 if TYPE_CHECKING:  # configs load without torch
@@ -86,6 +86,15 @@ class SteeringConfig:
         the reward and the grasp hold.
     select: "best" = the particle with the highest final reward; "sample" = one drawn by the final
         FK weights (or by exp(R / fk_tau) when FK is off).
+    guidance_window, mcmc_window, fk_window: where in the denoising run the gradient guidance,
+        the MCMC inner updates and the FK reweighting / resampling act, as ``[start, end]``
+        fractions of the steps (0 = the first, noisiest step; step i of n is inside when
+        ``round(start·n) <= i < round(end·n)``); ``[0, 1]`` = every step. Outside the guidance
+        window a step takes no gradient; outside the MCMC window it makes one update; outside
+        the FK window it folds no potential (the final chunk's always is). Repulsion keeps its
+        own ``rbf_early_fraction`` (the window ``[0, rbf_early_fraction]``).
+    mcmc_schedule: one MCMC count per denoising step (overrides ``mcmc_steps`` and
+        ``mcmc_window``); ``None`` = the window rule.
     grasp_hold: weight of the grasp-hold reward on the gripper channel, in the reward program's
         units, added while the fingers hold an object and the stage's goal is not reached, and
         (mirrored) to reopen them when a missed grasp is retried (``vls.steering.grasp_hold``);
@@ -121,8 +130,24 @@ class SteeringConfig:
     clip_gripper: float | None = None
     select: Select = "best"
     grasp_hold: float = 0.0
+    guidance_window: list[float] = field(default_factory=lambda: [0.0, 1.0])
+    mcmc_window: list[float] = field(default_factory=lambda: [0.0, 1.0])
+    mcmc_schedule: list[int] | None = None
+    fk_window: list[float] = field(default_factory=lambda: [0.0, 1.0])
 
     def __post_init__(self) -> None:
+        for name in ("guidance_window", "mcmc_window", "fk_window"):
+            window = [float(v) for v in getattr(self, name)]
+            if len(window) != 2 or not 0.0 <= window[0] <= window[1] <= 1.0:
+                raise ValueError(f"steering.{name} must be [start, end] with 0 <= start <= end "
+                                 f"<= 1 (fractions of the denoising steps), got {window}")
+            setattr(self, name, window)
+        if self.mcmc_schedule is not None:
+            counts = [int(m) for m in self.mcmc_schedule]
+            if not counts or min(counts) < 1:
+                raise ValueError(f"steering.mcmc_schedule must list one count >= 1 per denoising "
+                                 f"step (1 = no MCMC), or be null, got {self.mcmc_schedule}")
+            self.mcmc_schedule = counts
         if self.batch_size < 1:
             raise ValueError(f"steering.batch_size must be >= 1, got {self.batch_size}")
         if self.num_steps < 1:

@@ -18,6 +18,8 @@ outside the training region need. Plug-ins add names with
 | ``vls-no-fk`` | no Feynman–Kac resampling |
 | ``vls-no-rbf`` | no repulsion |
 | ``vls-no-mcmc`` | one update per denoising step (M = 1) |
+| ``vls-mcmc-early`` | M inner updates only in the first 20% of the denoising steps (``mcmc_window = [0, 0.2]``), one elsewhere |
+| ``vls-mcmc-first`` | M inner updates only on the first (noisiest) denoising step (``mcmc_window = [0, 0.1]`` at 10 steps) |
 | ``vls-fixed-lambda`` | λ = λ_max on every chunk (no Eq. 8) |
 | ``vls-single-threshold`` | one switching threshold instead of the Schmitt trigger |
 | ``vls-no-hold`` | no reward on the gripper channel: no grasp hold, no reopening for a retried grasp (``steering.grasp_hold = 0``) |
@@ -94,7 +96,17 @@ def _no_rbf(s, c):
 
 @register_method("vls-no-mcmc")
 def _no_mcmc(s, c):
-    return replace(s, mcmc_steps=1), c
+    return replace(s, mcmc_steps=1, mcmc_schedule=None), c
+
+
+@register_method("vls-mcmc-early")
+def _mcmc_early(s, c):
+    return replace(s, mcmc_window=[0.0, 0.2], mcmc_schedule=None), c
+
+
+@register_method("vls-mcmc-first")
+def _mcmc_first(s, c):
+    return replace(s, mcmc_window=[0.0, 0.1], mcmc_schedule=None), c
 
 
 @register_method("vls-fixed-lambda")

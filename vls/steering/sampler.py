@@ -141,6 +141,42 @@ def renoise(policy: DenoisingPolicy, x_next: Tensor, time_next, time, generator)
     return policy.schedule.renoise(x_next, time_next, time, generator=generator)
 
 
+@dataclass(frozen=True)
+class StepPlan:
+    """What one denoising step spends: gradient guidance, FK reweighting / resampling, RBF
+    repulsion, and ``mcmc`` network passes (1 = no MCMC)."""
+
+    guide: bool
+    fk: bool
+    repel: bool
+    mcmc: int
+
+
+def in_window(i: int, n: int, window) -> bool:
+    """Whether step ``i`` of ``n`` (0 = the first, noisiest) lies in ``window = (start, end)``,
+    fractions of the denoising run: ``round(start·n) <= i < round(end·n)``."""
+    lo, hi = window
+    return round(lo * n) <= i < round(hi * n)
+
+
+def step_plan(cfg: SteeringConfig, schedule, n_steps: int) -> list[StepPlan]:
+    """The per-step schedule of ``cfg`` over ``n_steps`` denoising steps (``SteeringConfig``:
+    ``guidance_window``, ``fk_window``, ``rbf_early_fraction``, ``mcmc_window`` /
+    ``mcmc_schedule``). Switches that are off globally (``guidance``, ``fk``, ``rbf``) stay off."""
+    M = cfg.inner_steps(schedule)
+    if cfg.mcmc_schedule is not None and len(cfg.mcmc_schedule) != n_steps:
+        raise ValueError(f"steering.mcmc_schedule has {len(cfg.mcmc_schedule)} entries for "
+                         f"{n_steps} denoising steps; give one count per step")
+    rbf_steps = round(cfg.rbf_early_fraction * n_steps) if cfg.rbf and cfg.rbf_coef > 0 else 0
+    return [StepPlan(
+        guide=in_window(i, n_steps, cfg.guidance_window),
+        fk=in_window(i, n_steps, cfg.fk_window),
+        repel=i < rbf_steps,
+        mcmc=(int(cfg.mcmc_schedule[i]) if cfg.mcmc_schedule is not None
+              else M if in_window(i, n_steps, cfg.mcmc_window) else 1),
+    ) for i in range(n_steps)]
+
+
 def _per_particle_norm(v: Tensor) -> Tensor:
     return v.flatten(1).norm(dim=1).mean()
 
@@ -237,8 +273,8 @@ def steer(
         task_space = TaskSpaceStep(policy, adapter, reward_fn, action_reward,
                                    damping=cfg.precondition_damping)
     grid = time_grid(policy, cfg.num_steps)
-    n_steps, M = len(grid), cfg.inner_steps(policy.schedule)
-    rbf_steps = round(cfg.rbf_early_fraction * n_steps) if cfg.rbf and cfg.rbf_coef > 0 else 0
+    n_steps = len(grid)
+    plan = step_plan(cfg, policy.schedule, n_steps)
     warnings: list[str] = []
 
     x = torch.randn((B, policy.horizon, policy.action_dim), generator=generator, device=dev,
@@ -248,10 +284,11 @@ def steer(
     rows: dict[str, list] = {k: [] for k in TRACE_KEYS}  # floats/bools, or 0-dim tensors on dev
     zero, nan = torch.zeros((), device=dev), torch.full((), float("nan"), device=dev)
 
-    def score(x_now: Tensor, time) -> Scored:
+    def score(x_now: Tensor, time, *, grad: bool, fk: bool) -> Scored:
         nonlocal guide, use_fk
         s = score_particles(policy, x_now, time, cond, reward, score_on=cfg.score_on,
-                            need_reward=use_fk, need_grad=guide, task_space=task_space)
+                            need_reward=use_fk and fk, need_grad=guide and grad,
+                            task_space=task_space)
         if s.error is not None:
             msg = f"guidance and FK off for the rest of this chunk: {s.error}"
             logger.warning(msg)
@@ -260,26 +297,29 @@ def steer(
         return s
 
     for i, (time, time_next) in enumerate(grid):
-        s = score(x, time)                                    # base ε / v, R and ∇R at x_k
+        p = plan[i]                                           # what this step spends
+        s = score(x, time, grad=p.guide, fk=p.fk)             # base ε / v, R and ∇R at x_k
         ess, resampled = float(B), False
-        if use_fk and s.reward is not None:                   # FK reweighting / resampling
+        if use_fk and p.fk and s.reward is not None:          # FK reweighting / resampling
             x, s, log_w, r_prev, ess, resampled = feynman_kac_step(
                 x, s, log_w, r_prev, i, cfg, generator)
+        lam_i = lam if guide and p.guide else 0.0
         rows["time"].append(float(time))
         rows["reward_mean"].append(nan if s.reward is None else s.reward.mean())
         rows["reward_max"].append(nan if s.reward is None else s.reward.max())
         rows["ess"].append(ess)
         rows["resampled"].append(resampled)
-        rows["lambda"].append(lam if guide else 0.0)
+        rows["lambda"].append(lam_i)
 
         x_cur = x_next = x
-        for m in range(M):                                    # MCMC inner updates
+        for m in range(p.mcmc):                               # MCMC inner updates
             if m > 0:
                 with record_function("steer/mcmc_renoise"):
                     x_cur = renoise(policy, x_next, time_next, time, generator)
-                s = score(x_cur, time)
+                s = score(x_cur, time, grad=p.guide, fk=False)  # FK reads the step's first score
+                lam_i = lam if guide and p.guide else 0.0
             corr, g_norm, r_norm = steering_correction(
-                policy, x_cur, s, time, lam if guide else 0.0, cfg, repel=i < rbf_steps)
+                policy, x_cur, s, time, lam_i, cfg, repel=p.repel)
             if m == 0:
                 rows["guidance_norm"].append(zero if g_norm is None else g_norm)
                 rows["repulsion_norm"].append(zero if r_norm is None else r_norm)
