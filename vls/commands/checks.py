@@ -24,6 +24,21 @@ def input_file(path: str | Path, what: str = "file") -> Path:
     return Path(path)
 
 
+def existing_file(path: str | Path, what: str = "file") -> Path:
+    """``path`` if it names a readable file (binary allowed: HDF5, safetensors)."""
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{what} {path} does not exist")
+    if path.is_dir():
+        raise ValueError(f"{what} {path} is a folder, not a file")
+    try:
+        with path.open("rb") as f:
+            f.read(1)
+    except OSError as exc:
+        raise ValueError(f"{what} {path} cannot be read: {exc.strerror or exc}") from None
+    return path
+
+
 def check_device(text: str | None) -> None:
     """Refuse a torch device this machine does not have (``cuda`` without CUDA, a bad name)."""
     if text is None or text == "cpu":

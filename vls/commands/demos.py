@@ -40,6 +40,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="none (default), position, distractor, swap or color")
     parser.add_argument("--targets", default=None,
                         help='"random" (default, play data) or one target name, e.g. "red cube"')
+    parser.add_argument("--print-config", action="store_true",
+                        help="print the resolved options and exit")
     add_common(parser, out="outputs/demos")
 
 
@@ -84,6 +86,13 @@ def run(args: argparse.Namespace) -> int:
     from vls.config import save_config
 
     cfg = resolve_config(args)
+    if args.print_config:
+        import yaml
+
+        from vls.config import to_dict
+
+        print(yaml.safe_dump(to_dict(cfg), sort_keys=False), end="")
+        return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     save_config(cfg, out / "config.yaml")

@@ -50,6 +50,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--write-docs", metavar="FILE", default=None,
                         help="also render the results into FILE (docs/results.md) and the README's "
                              "results block (vls docs results)")
+    parser.add_argument("--print-config", action="store_true",
+                        help="print the resolved suite (with --set and --episodes applied) and exit")
     add_common(parser, out="outputs/eval")
 
 
@@ -119,6 +121,13 @@ def run(args: argparse.Namespace) -> int:
         if args.episodes < 1:
             raise ValueError(f"--episodes must be >= 1, got {args.episodes}")
         suite.episodes = args.episodes
+    if args.print_config:
+        import yaml
+
+        from vls.config import to_dict
+
+        print(yaml.safe_dump(to_dict(suite), sort_keys=False), end="")
+        return 0
     backend = make_backend(args.backend, args.workers, args.address)
     if args.backend == "ray":
         from vls.evaluation.backends import require_ray

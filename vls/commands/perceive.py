@@ -51,6 +51,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help='objects to ground, e.g. --objects "red cube" "green plate" (default: all)')
     parser.add_argument("--width", type=int, default=None, help="render width (default 320)")
     parser.add_argument("--height", type=int, default=None, help="render height (default 240)")
+    parser.add_argument("--print-config", action="store_true",
+                        help="print the resolved options and exit")
     add_common(parser, out="outputs/perceive")
 
 
@@ -107,6 +109,13 @@ def run(args: argparse.Namespace) -> int:
     from vls.config import save_config
 
     cfg = resolve_config(args)
+    if args.print_config:
+        import yaml
+
+        from vls.config import to_dict
+
+        print(yaml.safe_dump(to_dict(cfg), sort_keys=False), end="")
+        return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     env = make_env(args.task, args.perturbation, args.seed)

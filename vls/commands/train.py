@@ -34,6 +34,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--device", default="cpu", help="torch device (default cpu)")
     parser.add_argument("--no-resume", action="store_true",
                         help="start over even if DIR holds a train_state.pt")
+    parser.add_argument("--print-config", action="store_true",
+                        help="print the resolved options and exit")
     add_common(parser, out="outputs/train")
 
 
@@ -63,6 +65,17 @@ def run(args: argparse.Namespace) -> int:
     from vls.policies.training import train_policy
 
     cfg = resolve_config(args)
+    if args.print_config:
+        import yaml
+
+        from vls.config import to_dict
+
+        print(yaml.safe_dump(to_dict(cfg), sort_keys=False), end="")
+        return 0
+    from vls.commands.checks import check_device, existing_file
+
+    check_device(args.device)
+    existing_file(args.data, "demo file")
     out = Path(args.out)
     bars = []
 
