@@ -157,6 +157,11 @@ class SteeredAgent:
             raise ValueError(f"action_steps={self.n_exec} must be in [1, the policy's chunk horizon "
                              f"{policy.horizon}]")
         self.want_program = uses_rewards(self.steer_cfg) if want_program is None else want_program
+        from vls.methods import plugin_sampler
+
+        # a plug-in method (vls.methods: gpc, hybrid, fm-steer, resvla) samples its own way; its
+        # frozen extra parts load once per process; None = every other method, which use steer
+        self.plugin = plugin_sampler(cfg, policy, device)
         self.program = None
         self.controller = None
         self.kp: Keypoints | None = None
@@ -242,8 +247,10 @@ class SteeredAgent:
         gen = torch.Generator(device=self.device).manual_seed(int(seed))
         t0 = time.perf_counter()
         cond = self.policy.encode(obs)
-        res = steer(self.policy, cond, reward_fn, self.adapter if program is not None else None,
-                    steer_cfg, guidance_weight=weight, generator=gen, action_reward=action_reward)
+        sample = steer if self.plugin is None else self.plugin  # a plug-in: steer's inputs + obs, index
+        extra = {} if self.plugin is None else {"obs": obs, "index": index}
+        res = sample(self.policy, cond, reward_fn, self.adapter if program is not None else None,
+                     steer_cfg, guidance_weight=weight, generator=gen, action_reward=action_reward, **extra)
         ms = 1000.0 * (time.perf_counter() - t0)
         return ChunkDecision(
             index=index, seed=int(seed), stage=stage, score_stage=score_stage,

@@ -20,6 +20,7 @@ from rewards.vlm.config import VLMConfig
 from sim.env import EnvConfig
 from vls.config import build_config, load_yaml, to_dict
 from vls.controller import ControllerConfig
+from vls.methods.config import MethodsConfig  # the plug-ins' options; importing vls.methods registers their names
 from vls.steering.config import SteeringConfig
 
 
@@ -81,6 +82,7 @@ class RunConfig:
         frozen policy whose fingers have closed stays in its carrying mode. Off = the chunk's
         own gripper commands.
     tabletop, perception, vlm, sandbox, steering, controller, video: the parts' own configs.
+    methods: options of the plug-in methods (``vls.methods``: gpc, hybrid, fm-steer, resvla).
     """
 
     task: str = "touch_cube"
@@ -112,6 +114,7 @@ class RunConfig:
         default_factory=lambda: PerceptionConfig(cameras=["front", "wrist"], on_missing="warn"))
     vlm: VLMConfig = field(default_factory=VLMConfig)
     sandbox: SandboxConfig = field(default_factory=SandboxConfig)
+    methods: MethodsConfig = field(default_factory=MethodsConfig)
 
     def __post_init__(self) -> None:
         from sim import resolve_targets, world_for
