@@ -10,7 +10,7 @@
    recorded observation and per-chunk seed; its controller is fed the recomputed chunk rewards,
    the recorded gripper state, the recorded stage-query images and the recorded later looks.
 
-Exact replay reports whether every chunk, stage and λ came out bit-identical (it does on CPU
+Exact replay reports whether every chunk, stage and guidance weight came out bit-identical (it does on CPU
 with the same thread count). With overrides (``--set steering.lambda_max=10``,
 ``--set method=vls-no-fk`` ...) the same scenes are re-decided under other settings: a *what-if*
 replay that reports, per chunk, how far the chosen chunk moved and how its reward changed under
@@ -64,6 +64,16 @@ def _max_abs(a: np.ndarray, b: np.ndarray) -> float:
     if a.shape != b.shape:
         return math.inf
     return float(np.max(np.abs(a - b))) if a.size else 0.0
+
+
+def _same_guidance(d, recorded: dict) -> bool:
+    """The chunk's guidance equals the recorded one: its unitless weight, bit for bit; in a
+    recording made before the controller emitted a weight (no ``guidance_weight``), its λ to
+    1e-12 relative: ``w · λ_max`` rounds in the last bit unlike the old ``λ_max / (1 + e^-z)``.
+    The chunks themselves are compared bit for bit either way."""
+    if "guidance_weight" in recorded:
+        return d.guidance_weight == float(recorded["guidance_weight"])
+    return math.isclose(d.lam, float(recorded["lam"]), rel_tol=1e-12, abs_tol=0.0)
 
 
 def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, device: str | None = None,
@@ -137,7 +147,7 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
         recorded = np.asarray(c["chunk"], np.float64)
         diff = _max_abs(d.chunk, recorded)
         max_diff = max(max_diff, diff)
-        controller_identical &= (d.stage == int(c["stage"]) and d.lam == float(c["lam"])
+        controller_identical &= (d.stage == int(c["stage"]) and _same_guidance(d, c)
                                  and d.hold == float(c.get("grasp_hold", 0.0))
                                  and (d.hold == 0.0 or d.hold_goal == c.get("grasp_goal", "closed")))
         row = {"index": int(c["index"]), "step": int(c["step"]), "max_abs_action_diff": diff,
