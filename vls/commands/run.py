@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 import logging
+import sys
 from pathlib import Path
 
 from vls.cli import add_common
@@ -154,4 +155,9 @@ def run(args: argparse.Namespace) -> int:
     if (first / "recording.h5").exists():
         print(f"replay one offline: vls replay {first}")
     errors = sum(1 for r in summary["episodes"] if r.get("error"))
-    return 1 if errors == summary["n_episodes"] else 0
+    unsteered = int(summary.get("unsteered") or 0)  # steering method, reward generation failed
+    n = summary["n_episodes"]
+    if unsteered:
+        print(f"\n{unsteered}/{n} episodes ran UNSTEERED (reward generation failed); "
+              "their transcript.json says why", file=sys.stderr)
+    return 1 if n and (errors == n or unsteered == n) else 0
