@@ -147,9 +147,18 @@ def run(args: argparse.Namespace) -> int:
     ran, wall = out["ran"], out["wall_s"]
     rate = f", {60 * ran / wall:.1f} episodes/min" if ran and wall > 0 else ""
     print(f"\n{ran} episode(s) run in {wall:.0f} s{rate}; {out['reused']} reused from an earlier run")
+    code = 0
     errors = sum(r["errors"] for r in out["rows"])
     if errors:
         print(f"{errors} episode(s) crashed; their errors are in {args.out}/episodes/*/*.json")
+    steered_rows = [r for r in out["rows"] if r["method"] != "base"]
+    unsteered = sum(int(r.get("unsteered") or 0) for r in steered_rows)
+    if unsteered:
+        total = sum(r["n"] for r in steered_rows)
+        print(f"{unsteered}/{total} episodes of steering methods ran UNSTEERED (reward generation "
+              "failed)", file=sys.stderr)
+        if unsteered == total:
+            code = 1
     print(f"results: {Path(args.out) / 'results.md'} (also results.json, results.png, cells/)")
     if args.write_docs:
         import shlex
@@ -160,4 +169,4 @@ def run(args: argparse.Namespace) -> int:
         command = "vls " + " ".join(shlex.quote(a) for a in argv)
         written = write_results_docs(args.out, args.write_docs, command=command)
         print("docs: " + ", ".join(str(p) for p in written))
-    return 0
+    return code
