@@ -62,3 +62,13 @@ def test_bench_names_every_benchmark(capsys):
     text = capsys.readouterr().out
     for name in ("latency", "perception", "sim", "base", "sandbox"):
         assert f"vls bench {name}" in text
+
+
+@pytest.mark.slow  # one real base-policy episode (~15 s)
+def test_bench_base_one_episode(tmp_path):
+    assert main(["bench", "base", "--tasks", "touch_cube", "--policies", "flow", "--perturbations",
+                 "none", "--episodes", "1", "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "base_eval.json").read_text())
+    (row,) = doc["rows"]
+    assert row["checkpoint"] == "flow_touch_cube" and row["n"] == 1
+    assert (tmp_path / "base_eval.md").read_text().startswith("| policy |")
