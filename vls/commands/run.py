@@ -28,6 +28,11 @@ the chosen EE trajectory and the stage), keypoints.png (what the VLM saw), trans
 Options come from the defaults <- --config FILE <- the flags below <- --set key=value, e.g.
 --set steering.batch_size=10 --set steering.num_steps=5 --set preset=calvin (the paper's
 Table 2 column) --set vlm.backend=openai --set vlm.model=qwen2.5vl:7b.
+The VLM's options: vlm.backend, vlm.model, vlm.base_url, vlm.api_key_env (the variable holding
+the key), vlm.timeout_s (per request), vlm.time_budget_s (per episode), vlm.wait_notice_s,
+vlm.max_retries, vlm.max_repairs, vlm.answer (code | spec), vlm.send_images, vlm.cache_dir.
+Every option with its type and default: docs/configuration.md (`vls docs config` writes it);
+--print-config shows the values a run would use.
 
 example:
   vls run --task touch_cube --instruction "touch the red cube" --method vls --episodes 2 \\
