@@ -180,7 +180,7 @@ class VLMClient:
         or when the model stays unreachable; configuration errors (``VLMConfigError``) propagate.
         """
         from rewards import ProgramRejected, compile_program  # the sandbox; imported late
-        from rewards.vlm.spec import SCHEMA, SpecInvalid, compile_spec, extract_spec
+        from rewards.vlm.spec import SpecInvalid, compile_spec, extract_spec, scene_schema
 
         spec_mode = self.cfg.answer == "spec"
         images = [request.annotated_image] if (self.cfg.send_images and request.annotated_image is not None) else []
@@ -189,7 +189,7 @@ class VLMClient:
         else:
             prompt = render_reward_prompt(request, self.cfg.patterns, with_image=bool(images))
         messages = [Message("user", prompt, images)]
-        schema = ("reward_spec", SCHEMA) if spec_mode else None
+        schema = ("reward_spec", scene_schema(request)) if spec_mode else None
         failures: list[tuple[str, str]] = []
         first_hash = ""
         for attempt in range(1, self.cfg.max_repairs + 1):

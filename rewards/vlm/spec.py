@@ -70,6 +70,19 @@ def load_schema() -> dict[str, Any]:
 SCHEMA = load_schema()
 
 
+def scene_schema(request: RewardRequest) -> dict[str, Any]:
+    """The schema narrowed to one request, for constrained decoding: ``object`` and ``held``
+    are enums of the scene's labels, keypoint indices lie in 0..K-1. Anything it accepts the
+    published schema accepts too (validation always uses the published one)."""
+    schema = json.loads(json.dumps(SCHEMA))
+    names = sorted(set(request.labels))
+    props = schema["$defs"]["term"]["properties"]
+    for key in ("object", "held"):
+        props[key] = {"enum": names, "description": props[key].get("description", "")}
+    props["keypoints"]["items"]["maximum"] = request.num_keypoints - 1
+    return schema
+
+
 # ------------------------------------------------------------------------------- reading replies
 
 _JSON_FENCE = re.compile(r"```[ \t]*(?:json|JSON)?[ \t]*\n(.*?)(?:```|\Z)", re.S)

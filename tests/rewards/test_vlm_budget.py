@@ -24,7 +24,7 @@ from rewards.vlm import (  # noqa: E402
 from rewards.vlm.client import STAGE_DECISION_SCHEMA, Query, VLMClient  # noqa: E402
 from rewards.vlm.openai_backend import inline_refs  # noqa: E402
 from rewards.vlm.parsing import parse_stage_decision  # noqa: E402
-from rewards.vlm.spec import SCHEMA  # noqa: E402
+from rewards.vlm.spec import scene_schema  # noqa: E402
 from test_vlm_openai import KEYPOINTS, LABELS, FakeServer  # noqa: E402
 
 SPEC = json.dumps({"stages": [{"description": "Move the gripper to touch the red cube",
@@ -60,7 +60,9 @@ def test_spec_mode_sends_the_schema_as_response_format(server, fmt):
     rf = body["response_format"]
     assert rf["type"] == fmt
     schema = rf["json_schema"]["schema"] if fmt == "json_schema" else rf["schema"]
-    assert "$ref" not in json.dumps(schema) and schema == inline_refs(SCHEMA)
+    assert "$ref" not in json.dumps(schema) and schema == inline_refs(scene_schema(req()))
+    term = schema["properties"]["stages"]["items"]["properties"]["terms"]["items"]
+    assert term["properties"]["object"]["enum"] == ["green plate", "red cube"]  # the scene's names only
     assert "reward SPEC" in body["messages"][0]["content"]
 
 

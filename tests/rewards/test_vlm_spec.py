@@ -127,6 +127,15 @@ def test_extract_spec_reads_fenced_and_bare_json():
         extract_spec("I would touch the cube.")
 
 
+def test_the_scene_schema_only_narrows_the_published_one():
+    from rewards.vlm.spec import scene_schema
+    narrowed = scene_schema(REQ)
+    jsonschema.Draft202012Validator.check_schema(narrowed)
+    jsonschema.validate(PLACE, narrowed)
+    with pytest.raises(jsonschema.ValidationError):
+        jsonschema.validate({"stages": [{"description": "x", "terms": [{"type": "reach", "object": "mug"}]}]}, narrowed)
+
+
 def test_spec_targets():
     assert spec_targets(PLACE) == {"grasp": "red cube", "place": "green plate"}
 
