@@ -29,7 +29,15 @@ from typing import Any
 import numpy as np
 
 from rewards.vlm.errors import VLMCannotAnswer
-from rewards.vlm.grounding import CONTAINERS, SELF_WORDS, Grounded, Scene, canon_word, ground, tokens
+from rewards.vlm.grounding import (
+    CONTAINERS,
+    SELF_WORDS,
+    Grounded,
+    Scene,
+    canon_word,
+    ground,
+    tokens,
+)
 from rewards.vlm.schema import RewardRequest
 
 UNDERSTOOD = (

@@ -12,6 +12,8 @@ import pytest
 
 pytest.importorskip("openai")
 
+from test_vlm_openai import KEYPOINTS, LABELS, FakeServer  # noqa: E402
+
 from rewards.vlm import (  # noqa: E402
     RewardGenerationFailed,
     RewardRequest,
@@ -25,7 +27,6 @@ from rewards.vlm.client import STAGE_DECISION_SCHEMA, Query, VLMClient  # noqa: 
 from rewards.vlm.openai_backend import inline_refs  # noqa: E402
 from rewards.vlm.parsing import parse_stage_decision  # noqa: E402
 from rewards.vlm.spec import scene_schema  # noqa: E402
-from test_vlm_openai import KEYPOINTS, LABELS, FakeServer  # noqa: E402
 
 SPEC = json.dumps({"stages": [{"description": "Move the gripper to touch the red cube",
                                "terms": [{"type": "reach", "object": "red cube"}]}]})

@@ -3,6 +3,7 @@ parts, open / turn on / push, compositions), refusals that say what it understan
 held-out instruction set (plan level, no sandbox)."""
 
 import pytest
+from test_vlm_mock import KEYPOINTS, LABELS, OBJECTS, PLACE, TOUCH  # noqa: E402  (tests/rewards on sys.path)
 
 from rewards.vlm import RewardRequest
 from rewards.vlm.errors import VLMCannotAnswer
@@ -10,8 +11,6 @@ from rewards.vlm.evaluate import load_instruction_set, scene_request
 from rewards.vlm.instructions import parse_instruction
 from rewards.vlm.planner import UNDERSTOOD, plan
 from rewards.vlm.spec import POSITIONAL
-
-from test_vlm_mock import KEYPOINTS, LABELS, OBJECTS, PLACE, TOUCH  # noqa: E402  (tests/rewards on sys.path)
 
 
 def first_and_last(spec):

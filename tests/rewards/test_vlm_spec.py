@@ -11,7 +11,14 @@ import torch
 from rewards import compile_program
 from rewards.vlm import RewardGenerationFailed, RewardRequest, VLMConfig, make_vlm
 from rewards.vlm.client import Query, VLMClient
-from rewards.vlm.spec import SCHEMA, SpecInvalid, compile_spec, extract_spec, spec_targets, validate_spec
+from rewards.vlm.spec import (
+    SCHEMA,
+    SpecInvalid,
+    compile_spec,
+    extract_spec,
+    spec_targets,
+    validate_spec,
+)
 
 CENTRES = {"red cube": (0.50, -0.15, 0.02), "green cube": (0.45, 0.0, 0.02),
            "blue cube": (0.50, 0.15, 0.02), "green plate": (0.30, 0.05, 0.004)}
