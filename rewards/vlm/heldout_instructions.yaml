@@ -49,6 +49,14 @@ scenes:
     plate 1: {centre: [0.45, 0.28, 0.905], size: [0.16, 0.16, 0.01]}
     wooden cabinet 1: {centre: [0.80, 0.30, 1.05], size: [0.25, 0.30, 0.30]}
     glazed rim porcelain ramekin 1: {centre: [0.45, -0.20, 0.92], size: [0.08, 0.08, 0.04]}
+  spatial_world_names:  # the names sim/libero/world.py gives (readable categories, numbered twins)
+    black bowl 1: {centre: [0.55, -0.05, 0.93], size: [0.12, 0.12, 0.06]}
+    black bowl 2: {centre: [0.40, 0.20, 0.97], size: [0.12, 0.12, 0.06]}
+    plate: {centre: [0.60, 0.25, 0.905], size: [0.16, 0.16, 0.01]}
+    ramekin: {centre: [0.70, -0.05, 0.92], size: [0.08, 0.08, 0.04]}
+    cookie box: {centre: [0.40, 0.20, 0.92], size: [0.12, 0.16, 0.04]}
+    wooden cabinet: {centre: [0.85, -0.40, 1.05], size: [0.25, 0.30, 0.30]}
+    stove: {centre: [0.35, -0.35, 0.92], size: [0.20, 0.20, 0.04]}
   goal:  # libero_goal-like scene, the cabinet seen as one object
     akita black bowl 1: {centre: [0.45, 0.10, 0.93], size: [0.12, 0.12, 0.06]}
     plate 1: {centre: [0.40, -0.15, 0.905], size: [0.16, 0.16, 0.01]}
@@ -108,6 +116,10 @@ items:
   - {scene: spatial_d, instruction: "pick up the black bowl on the ramekin and place it on the plate", object: akita black bowl 2, destination: plate 1}
   - {scene: spatial_d, instruction: "pick up the black bowl next to the plate and place it on the plate", object: akita black bowl 3, destination: plate 1}
   - {scene: spatial_d, instruction: "put the bowl on top of the cabinet onto the plate", object: akita black bowl 1, destination: plate 1}
+  - {scene: spatial_world_names, instruction: "pick up the black bowl on the cookie box and place it on the plate", object: black bowl 2, destination: plate}
+  - {scene: spatial_world_names, instruction: "pick up the black bowl next to the ramekin and place it on the plate", object: black bowl 1, destination: plate}
+  - {scene: spatial_world_names, instruction: "put the black bowl nearest the stove on the plate", object: black bowl 1, destination: plate}
+  - {scene: spatial_world_names, instruction: "touch the ramekin", object: ramekin}
   # libero_goal vocabulary
   - {scene: goal, instruction: "put the bowl on the stove", object: akita black bowl 1, destination: flat stove 1}
   - {scene: goal, instruction: "put the wine bottle on top of the cabinet", object: wine bottle 1, destination: wooden cabinet 1}

@@ -23,7 +23,7 @@ serve: start an OpenAI-compatible server on 127.0.0.1 for a local GGUF model (de
   file's text (a wiring check and a constant-answer baseline). Runs until Ctrl-C.
 check: is a server there, does it answer chat completions, does a constrained reward spec come
   back valid? One line per probe; exit 0 when all pass.
-eval: a backend's plan accuracy on an instruction set (default: the bundled held-out set, 55
+eval: a backend's plan accuracy on an instruction set (default: the bundled held-out set, 59
   instructions over tabletop and LIBERO-like scenes) against the targets the task resolves, in
   code and spec mode, first try and after repair, with latency; writes vlm_eval.json. The same
   command qualifies your own Ollama / vLLM model.
