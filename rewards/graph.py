@@ -39,8 +39,7 @@ only, nothing allocated or computed): every output shape must be a function of t
 shapes alone and equal the recorded one, so an op whose size depends on data (a boolean mask,
 ``repeat_interleave`` by a tensor) is refused before anything runs, and the replay can never
 allocate more than it declared. The same pass measures ``GraphCost``: elements created and
-work (FLOPs of matrix products and distance matrices from ``torch.utils.flop_counter`` plus
-every element read or written), per particle, bounded by ``GraphLimits``. It also bounds the
+work (FLOPs of matrix products and distance matrices plus every element read or written), per particle, bounded by ``GraphLimits``. It also bounds the
 values of integer tensors (``rewards.intervals``): an index fed to ``gather``,
 ``index_select`` or ``index`` must provably lie inside its dimension for every input, so no
 trajectory can make the replay raise (on CUDA: a device-side assert that poisons the
@@ -104,8 +103,10 @@ DTYPE_NAMES = {v: k for k, v in DTYPES.items()}
 DATA_DEPENDENT_OVERLOADS = frozenset({
     "aten.repeat_interleave.Tensor", "aten.repeat_interleave.self_Tensor",
 })
-# Ops whose work is not linear in their inputs and outputs and that FlopCounterMode skips.
-DISTANCE_OPS = frozenset({"_cdist_forward", "_euclidean_dist"})
+# Ops whose work is not linear in their inputs and outputs: packet -> (argument whose last
+# dimension is contracted, FLOPs per output element and contracted index).
+PRODUCT_OPS = {"mm": (0, 2), "bmm": (0, 2), "mv": (0, 2), "dot": (0, 2), "addmm": (1, 2),
+               "_cdist_forward": (0, 3), "_euclidean_dist": (0, 3)}
 MEMORY_FORMATS = {
     "contiguous_format": torch.contiguous_format, "preserve_format": torch.preserve_format,
 }
@@ -138,11 +139,11 @@ class GraphLimits:
     the constants shipped with the graph.
     """
 
-    max_nodes: int = 4_000
+    max_nodes: int = 1_000
     max_constant_elements: int = 100_000
-    max_node_elements: int = 250_000
-    max_total_elements: int = 1_000_000
-    max_work: int = 5_000_000
+    max_node_elements: int = 100_000
+    max_total_elements: int = 250_000
+    max_work: int = 2_000_000
 
     def __post_init__(self):
         for name in ("max_nodes", "max_constant_elements", "max_node_elements",
@@ -641,8 +642,6 @@ def _check_shapes(nodes: list[_Node], constants: dict, inputs: tuple, float_dtyp
                   limits: GraphLimits) -> GraphCost:
     """Run the graph on the meta device: check every recorded shape, measure the cost and
     prove every index in range. Raises GraphError, GraphTooLarge or IndexOutOfRange."""
-    from torch.utils.flop_counter import FlopCounterMode
-
     from rewards.intervals import IntervalTracker
 
     meta = torch.device("meta")
@@ -657,37 +656,36 @@ def _check_shapes(nodes: list[_Node], constants: dict, inputs: tuple, float_dtyp
         elements += tensor.numel()
     context = {"device": meta, "float_dtype": float_dtype}
     work = 0
-    with FlopCounterMode(display=False) as flops:
-        for node in nodes:
-            args = _bind(node.args, env, context)
-            kwargs = _bind(node.kwargs, env, context)
-            op = op_name(node.fn)
-            try:
-                value = node.fn(*args, **kwargs)
-            except Exception as exc:  # noqa: BLE001 - any failure means "not shape-static"
-                first = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
-                raise GraphTooLarge(f"op {op} ({node.name}) cannot be sized from shapes alone "
-                                    f"({first}): the size of its result would depend on the "
-                                    "data (a boolean mask, a count taken from a tensor?), so "
-                                    "its memory has no bound; use torch.where and fixed "
-                                    "sizes") from None
-            if _shape_of(value) != node.shape:
-                raise GraphError(f"node {node.name}: recorded shape {node.shape} differs from "
-                                 f"the shape its op makes, {_shape_of(value)}")
-            outs = [value] if isinstance(value, torch.Tensor) else list(value)
-            out_numel = sum(t.numel() for t in outs if isinstance(t, torch.Tensor))
-            elements += out_numel
-            work += out_numel + sum(t.numel() for t in _tensors(args) + _tensors(kwargs))
-            if node.fn is not operator.getitem and node.fn._opname in DISTANCE_OPS:
-                work += 3 * out_numel * args[0].shape[-1]
-            if elements > limits.max_total_elements:
-                raise GraphTooLarge(f"the traced graph's tensors would hold more than "
-                                    f"{limits.max_total_elements} elements per particle")
-            problem = ranges.step(node.name, node.fn, node.args, node.kwargs, args, value)
-            if problem:
-                raise IndexOutOfRange(f"node {node.name} ({op}): {problem}")
-            env[node.name] = value
-        work += flops.get_total_flops()
+    for node in nodes:
+        args = _bind(node.args, env, context)
+        kwargs = _bind(node.kwargs, env, context)
+        op = op_name(node.fn)
+        try:
+            value = node.fn(*args, **kwargs)
+        except Exception as exc:  # noqa: BLE001 - any failure means "not shape-static"
+            first = str(exc).splitlines()[0][:160] if str(exc) else type(exc).__name__
+            raise GraphTooLarge(f"op {op} ({node.name}) cannot be sized from shapes alone "
+                                f"({first}): the size of its result would depend on the "
+                                "data (a boolean mask, a count taken from a tensor?), so its "
+                                "memory has no bound; use torch.where and fixed sizes") from None
+        if _shape_of(value) != node.shape:
+            raise GraphError(f"node {node.name}: recorded shape {node.shape} differs from the "
+                             f"shape its op makes, {_shape_of(value)}")
+        outs = [value] if isinstance(value, torch.Tensor) else list(value)
+        out_numel = sum(t.numel() for t in outs if isinstance(t, torch.Tensor))
+        elements += out_numel
+        work += out_numel + sum(t.numel() for t in _tensors(args) + _tensors(kwargs))
+        product = None if node.fn is operator.getitem else PRODUCT_OPS.get(node.fn._opname)
+        if product is not None:
+            operand, flops = product
+            work += flops * out_numel * args[operand].shape[-1]
+        if elements > limits.max_total_elements:
+            raise GraphTooLarge(f"the traced graph's tensors would hold more than "
+                                f"{limits.max_total_elements} elements per particle")
+        problem = ranges.step(node.name, node.fn, node.args, node.kwargs, args, value)
+        if problem:
+            raise IndexOutOfRange(f"node {node.name} ({op}): {problem}")
+        env[node.name] = value
     if work > limits.max_work:
         raise GraphTooLarge(f"the traced graph would cost about {work:.3g} FLOPs per particle, more "
                             f"than the limit of {limits.max_work:.3g}; a reward needs few "

@@ -75,7 +75,7 @@ class SandboxConfig:
     start_seconds: float = 180.0
     workdir_parent: str | None = None
     deployment_batch: int = 20
-    max_reward_ms: float = 250.0
+    max_reward_ms: float = 100.0
     isolation: IsolationLimits = field(default_factory=IsolationLimits)
     probe: ProbeConfig = field(default_factory=ProbeConfig)
     static: StaticLimits = field(default_factory=StaticLimits)

@@ -13,19 +13,22 @@ Validation happens in three layers (see DESIGN.md and the modules named here):
    graph; this process rebuilds it from its own op table and replays it with autograd.
 
 Before accepting, this process replays every stage graph itself (``_check_in_parent``): on the
-worker's first probe scene it must give the values the worker measured, and at batch sizes 1,
-3 and the deployment batch ``SandboxConfig.deployment_batch`` (20, Table 2) the cached batched
-path must equal the vmap path, be finite, have a gradient somewhere, and one reward+gradient
-call at the deployment batch must take at most ``SandboxConfig.max_reward_ms``.
+worker's first probe scene it must give the values the worker measured; at batch sizes 1, 3
+and the deployment batch ``SandboxConfig.deployment_batch`` (20, Table 2) it must be finite
+with a gradient somewhere; at the deployment batch the cached batched path (built here, once)
+must equal the vmap path, and one reward+gradient call must take at most
+``SandboxConfig.max_reward_ms``.
 
 Parent-side bound. For an accepted program, one ``reward`` call at batch B creates at most
-B * ``GraphLimits.max_total_elements`` tensor elements per stage (1e6 per particle by default:
-at B = 20 and float32, 80 MB; with the gradient's buffers of the same sizes at most twice
-that), costs at most B * ``GraphLimits.max_work`` FLOP-equivalents forward (5e6 per particle,
-1e8 at B = 20; backward is a small multiple of it), and dispatches at most
-``GraphLimits.max_nodes`` ops per particle graph. All of it is measured on the meta device
-from shapes alone before anything runs (``rewards.graph``); ``RewardProgram.costs`` holds what
-each stage measured, including the timed call.
+B * ``GraphLimits.max_total_elements`` tensor elements per stage (250k per particle by default:
+at B = 20, 5e6 elements, 20 MB in float32 and 40 MB in float64; with the gradient's buffers of
+the same sizes at most twice that), costs at most B * ``GraphLimits.max_work``
+FLOP-equivalents forward (2e6 per particle, 4e7 at B = 20; the backward pass is a small
+multiple of it), and dispatches at most ``GraphLimits.max_nodes`` (1000) ops of the particle
+graph. All of it is measured on the meta device from shapes alone before anything runs
+(``rewards.graph``), and the timed call at the deployment batch must stay under
+``SandboxConfig.max_reward_ms`` (100 ms). ``RewardProgram.costs`` holds what each stage
+measured. ``tests/rewards/bench_parent_bound.py`` measures programs built at each limit.
 
 ``compile_program`` raises only ``ProgramRejected`` for anything a program can cause (and
 ValueError/TypeError for bad arguments); a failure of the replay in this process is a
@@ -280,7 +283,8 @@ def _check_in_parent(graph: ReplayGraph, probe: StageProbe, index: int, num_keyp
         any_grad = False
         for keypoints, traj in probe_scenes(num_keypoints, horizon, deploy):
             for size in sorted({1, 3, batch}):
-                any_grad |= _check_batch(graph, keypoints, traj[:size], name, index)
+                any_grad |= _check_batch(graph, keypoints, traj[:size], name, index,
+                                         batched=size == batch)
         if not any_grad:
             raise ProgramRejected("contract", f"{name}: the replayed graph's gradient is zero "
                                   f"on every trajectory at batch sizes 1, 3 and {batch}, so "
@@ -304,14 +308,16 @@ def _check_in_parent(graph: ReplayGraph, probe: StageProbe, index: int, num_keyp
 
 
 def _check_batch(graph: ReplayGraph, keypoints: torch.Tensor, traj: torch.Tensor, name: str,
-                 index: int) -> bool:
-    """The batched path at this batch size: finite, equal to vmap; True if a gradient is
-    nonzero."""
+                 index: int, batched: bool) -> bool:
+    """Rewards and gradient of the replay at this batch size must be finite (and with
+    ``batched``, the cached batched path, built here once for the deployment batch, must
+    equal the vmap path); True if the gradient is nonzero somewhere."""
     x = traj.clone().requires_grad_(True)
-    rewards = graph.per_particle(keypoints, x)
+    rewards = graph.per_particle(keypoints, x) if batched else graph.per_particle_vmap(
+        keypoints, x)
     (grad,) = torch.autograd.grad(rewards.sum(), x)
     with torch.no_grad():
-        reference = graph.per_particle_vmap(keypoints, traj)
+        reference = graph.per_particle_vmap(keypoints, traj) if batched else rewards
     if not (torch.isfinite(rewards).all() and torch.isfinite(grad).all()):
         raise ProgramRejected("contract", f"{name}: the replayed graph gives a non-finite "
                               f"reward or gradient at batch {traj.shape[0]}; guard divisions, "
