@@ -95,9 +95,11 @@ def write_scene(env, out: Path) -> None:
     (out / "state.json").write_text(json.dumps(state, indent=1))
 
 
-def format_table(kp) -> str:
+def format_table(kp, pixels=None) -> str:
+    """One line per keypoint; ``pixels`` (default the render's) are the (u, v) columns."""
+    pixels = kp.pixels if pixels is None else pixels
     lines = [f"{'#':>3}  {'object':<16} {'x':>7} {'y':>7} {'z':>7}  {'u':>4} {'v':>4}"]
-    for i, (x, label, px) in enumerate(zip(kp.xyz, kp.labels, kp.pixels, strict=True)):
+    for i, (x, label, px) in enumerate(zip(kp.xyz, kp.labels, pixels, strict=True)):
         lines.append(f"{i:>3}  {label:<16} {x[0]:7.3f} {x[1]:7.3f} {x[2]:7.3f}  {px[0]:4d} {px[1]:4d}")
     return "\n".join(lines)
 
@@ -132,7 +134,7 @@ def run(args: argparse.Namespace) -> int:
         save_config(cfg, out / "config.yaml")
     finally:
         env.close()
-    print(format_table(kp))
+    print(format_table(kp, doc["pixels"]))  # annotated.png's coordinates, as in keypoints.json
     print(f"{len(kp)} keypoints on {len(kp.objects)} objects ({cfg.segmentation.name} segmenter, "
           f"{kp.timings['total'] * 1000:.0f} ms) -> {out}")
     for name, reason in kp.missing.items():
