@@ -28,11 +28,16 @@ def test_run_command_end_to_end(tiny_checkpoint, tmp_path, capsys):
                  "--set", "steering.mcmc_steps=1", "--set", "video.scale=1", "--out", str(out)])
     assert code == 0
     text = capsys.readouterr().out
-    assert "success 0/1" in text or "success 1/1" in text
     assert str(out / "summary.json") in text
     summary = json.loads((out / "summary.json").read_text())
+    episode = summary["episodes"][0]
+    assert f"success {int(episode['success'])}/1" in text  # the table says what the summary holds
     assert summary["config"]["instruction"] == "touch the green cube" and summary["config"]["seed"] == 7
-    assert summary["episodes"][0]["steps"] == 8 or summary["episodes"][0]["outcome"]["touched"]
+    assert episode["targets"] == {"cube": "green cube"} and episode["steered"] and episode["error"] is None
+    # the episode ends at the step limit or at the first touch, and only a green touch succeeds
+    touched = episode["outcome"]["touched"]
+    assert episode["steps"] == 8 or touched is not None
+    assert episode["success"] == (touched == "green cube")
     assert (out / "episodes" / "0000" / "video.mp4").stat().st_size > 1000
     assert "instruction: touch the green cube" in (out / "config.yaml").read_text()
 
@@ -41,4 +46,4 @@ def test_run_command_rejects_bad_options(capsys):
     assert main(["run", "--method", "vls-turbo", "--out", "unused"]) == 2
     assert "unknown method 'vls-turbo'" in capsys.readouterr().err
     assert main(["run", "--instruction", "touch the moon", "--out", "unused"]) == 2
-    assert "does not name a target" in capsys.readouterr().err
+    assert "names no object" in capsys.readouterr().err
