@@ -113,7 +113,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     logging.getLogger("OpenGL").setLevel(logging.WARNING)  # PyOpenGL's import chatter
     try:
-        return int(args._module.run(args) or 0)
+        code = int(args._module.run(args) or 0)
+        if argv is None:  # the program itself: its clean-up at exit (sandbox workers, pools) runs
+            import signal  # to the end; a late Ctrl-C no longer prints an atexit traceback
+
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
+        return code
     except KeyboardInterrupt:
         import signal
 
