@@ -298,3 +298,60 @@ def test_action_bound_per_channel():
     assert action_bound(None, cfg, x).tolist() == [math.inf, math.inf, 1.0]
     assert action_bound(1.5, replace(cfg, clip_gripper=None), x).tolist() == [1.5, 1.5, 1.5]
     assert action_bound(None, replace(cfg, clip_gripper=None), x) is None
+
+
+def test_step_plan_windows_and_per_step_counts():
+    from vls.policies.schedulers import DiffusionSchedule, FlowSchedule
+    from vls.steering.sampler import step_plan
+
+    d = DiffusionSchedule()
+    full = step_plan(SteeringConfig(), d, 10)
+    assert [p.mcmc for p in full] == [4] * 10 and all(p.guide and p.fk for p in full)
+    assert [p.repel for p in full] == [True] * 3 + [False] * 7          # rbf_early_fraction 0.3
+    early = step_plan(SteeringConfig(mcmc_window=[0.0, 0.2]), d, 10)
+    assert [p.mcmc for p in early] == [4, 4] + [1] * 8
+    assert [p.mcmc for p in step_plan(SteeringConfig(mcmc_window=[0.0, 0.1]), d, 10)] == [4] + [1] * 9
+    assert [p.mcmc for p in step_plan(SteeringConfig(mcmc_window=[0.0, 0.2]), FlowSchedule(), 10)] == [1] * 10
+    late = step_plan(SteeringConfig(guidance_window=[0.5, 1.0], fk_window=[0.8, 1.0]), d, 10)
+    assert [p.guide for p in late] == [False] * 5 + [True] * 5
+    assert [p.fk for p in late] == [False] * 8 + [True] * 2
+    counts = step_plan(SteeringConfig(mcmc_schedule=[3, 1, 1, 2]), d, 4)
+    assert [p.mcmc for p in counts] == [3, 1, 1, 2]
+    with pytest.raises(ValueError, match="one count per step"):
+        step_plan(SteeringConfig(mcmc_schedule=[3, 1]), d, 4)
+    for bad in ({"mcmc_window": [0.5, 0.2]}, {"guidance_window": [0.0]}, {"fk_window": [0, 1.5]},
+                {"mcmc_schedule": [0, 1]}):
+        with pytest.raises(ValueError):
+            SteeringConfig(**bad)
+
+
+def test_the_schedule_spends_network_passes_and_gradients_where_it_says():
+    pol = toy("diffusion")
+    counts, grads = [], []
+    original = pol.model_output
+
+    def counting(x, time, cond):
+        counts.append(time)
+        return original(x, time, cond)
+
+    def reward(traj):
+        grads.append(traj.requires_grad)
+        return favor_minority(traj)
+
+    pol.model_output = counting
+    cfg = SteeringConfig(batch_size=4, num_steps=5, rbf=False, fk=False, mcmc_window=[0.0, 0.4])
+    run(pol, cfg)
+    assert len(counts) == 4 + 4 + 1 + 1 + 1                            # M = 4 on two of five steps
+    counts.clear()
+    res = run(pol, replace(cfg, mcmc_window=[0.0, 0.0], guidance_window=[0.6, 1.0]), reward)
+    assert len(counts) == 5
+    assert res.trace["lambda"].tolist() == [0.0, 0.0, 0.0, 100.0, 100.0]
+    assert grads == [True, True, False]                                 # two guided steps, final
+
+
+def test_default_windows_are_the_unscheduled_sampler_bit_for_bit():
+    pol = toy("diffusion")
+    cfg = SteeringConfig(batch_size=6, num_steps=5, mcmc_steps=2)
+    a = run(pol, cfg, seed=4)
+    b = run(pol, replace(cfg, mcmc_schedule=[2] * 5), seed=4)
+    assert torch.equal(a.particles, b.particles) and a.best_index == b.best_index

@@ -24,6 +24,7 @@ import argparse
 import json
 import math
 import statistics
+import time
 from dataclasses import replace
 from pathlib import Path
 
@@ -152,10 +153,14 @@ def run_latency(args: argparse.Namespace) -> int:
         for name in names:
             chunk(name, args.seed + i)
     times: dict[str, list[float]] = {name: [] for name in names}
+    cpu: dict[str, list[float]] = {name: [] for name in names}
     for i in range(args.repeats):  # interleaved, so drift hits every method alike
         for name in names:
+            c0 = time.process_time()
             times[name].append(_timed(lambda s, n=name: chunk(n, s), args.seed + 1000 + i, device))
+            cpu[name].append(1e3 * (time.process_time() - c0))
     med = {name: statistics.median(v) for name, v in times.items()}
+    cpu_med = {name: statistics.median(v) for name, v in cpu.items()}
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -170,6 +175,7 @@ def run_latency(args: argparse.Namespace) -> int:
         cfg = cfgs[name]
         methods[name] = {
             "median_ms": round(med[name], 3), "ratio": round(med[name] / med["base"], 3),
+            "cpu_ms": round(cpu_med[name], 3), "cpu_ratio": round(cpu_med[name] / cpu_med["base"], 3),
             "all_ms": [round(t, 3) for t in times[name]],
             "mcmc_steps": cfg.inner_steps(policy.schedule) if cfg.mcmc_schedule is None
             else cfg.mcmc_schedule,
@@ -221,7 +227,7 @@ def format_tables(result: dict) -> str:
         f"threads: {result['threads']}   load: {result.get('load_average')}",
         f"B={result['B']} T={result['T']} steps={result['steps']} repeats={result['repeats']}",
         "",
-        f"{'method':<22}{'M':>10}{'median ms':>11}{'ratio':>7}"
+        f"{'method':<22}{'M':>10}{'median ms':>11}{'ratio':>7}{'CPU ms':>9}{'ratio':>7}"
         f"{'network':>9}{'reward+FK':>10}{'repulse':>8}{'resamp':>7}{'other':>7}",
     ]
     for name, row in ms.items():
@@ -231,10 +237,12 @@ def format_tables(result: dict) -> str:
         m = row["mcmc_steps"]
         m = str(m) if isinstance(m, int) else "".join(str(v) for v in m)
         lines.append(f"{name:<22}{m:>10}{row['median_ms']:>11.1f}{row['ratio']:>7.2f}"
+                     f"{row['cpu_ms']:>9.1f}{row['cpu_ratio']:>7.2f}"
                      + "".join(f"{share.get(k, '-'):>{w}}" for k, w in
                                (("network", 9), ("reward+FK", 10), ("repulsion", 8),
                                 ("resampling", 7), ("other", 7))))
-    lines += ["", "phase shares are of one profiled chunk per method (profiler on)", "",
+    lines += ["", "wall ms and CPU ms (this process) are medians of interleaved repeats; phase shares "
+              "are of one profiled chunk per method (profiler on)", "",
               f"{'overlap':<22}{'RT factor':>10}{'wait, sequential':>18}{'wait, overlapped':>18}"]
     for name, row in ms.items():
         o = row["overlap"]
