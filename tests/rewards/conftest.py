@@ -10,7 +10,6 @@ import pytest
 CORPUS = Path(__file__).parent / "corpus"
 EXPECT_RE = re.compile(r"^# expect: (\w+)\s*$", re.MULTILINE)
 K, T = 15, 16  # keypoints and horizon the corpus programs are written for
-GRAPH_NODES = 1000  # graph-size limit of the test pool (default 20000) keeps r10 quick
 
 
 def corpus_files(kind: str) -> list[Path]:
@@ -34,12 +33,10 @@ def sandbox_canary(tmp_path_factory) -> Path:
 @pytest.fixture(scope="session")
 def sandbox_pool(sandbox_canary):
     """Two warm workers with short budgets, shared by every sandbox test."""
-    from rewards.graph import GraphLimits
     from rewards.pool import SandboxConfig, WorkerPool
 
     config = SandboxConfig(pool_size=2, cpu_seconds=2.0, wall_seconds=60.0,
-                           workdir_parent=str(sandbox_canary),
-                           graph=GraphLimits(max_nodes=GRAPH_NODES))
+                           workdir_parent=str(sandbox_canary))
     pool = WorkerPool(config)
     pool.warm_up()
     yield pool

@@ -40,7 +40,8 @@ def test_accepted_program_prints_each_stage(shared_pool, capsys):
     rows = [line.split() for line in out.splitlines() if line.strip()[:1].isdigit()]
     assert [row[0] for row in rows] == ["1", "2"]
     assert all(float(row[-1]) > 0 for row in rows)  # gradient norms
-    assert "sandbox: rlimits: on" in out
+    assert out.count("reward+gradient at B=20") == 2  # each stage's measured parent cost
+    assert "sandbox: rlimits: on" in out and "privileges: on" in out
 
 
 def test_rejected_program_exit_1_with_reason(shared_pool, capsys):
@@ -75,3 +76,16 @@ def test_trusted_mode_is_loud(capsys):
 
 def test_missing_file_is_an_error(capsys, tmp_path):
     assert main(["check-program", str(tmp_path / "nope.py")]) == 2
+
+
+@pytest.mark.parametrize("stem, reason", [
+    ("a01_bigint_product", "resource"),       # once an OverflowError in the static gate
+    ("a03_replay_index_crash", "contract"),   # once a RuntimeError from the parent's replay
+    ("m01_repeat_interleave_keypoints", "resource"),
+])
+def test_former_crashes_are_plain_rejections(shared_pool, capsys, stem, reason):
+    bad = next(p for p in corpus_files("hostile") if p.stem == stem)
+    assert main(["check-program", str(bad)]) == 1
+    captured = capsys.readouterr()
+    assert captured.out.startswith(f"REJECTED ({reason}): ")
+    assert "Traceback" not in captured.out + captured.err

@@ -14,6 +14,7 @@ from rewards.graph import (
     GraphError,
     GraphLimits,
     GraphTooLarge,
+    IndexOutOfRange,
     ReplayGraph,
     describe_graph,
     remove_internal_mutations,
@@ -187,3 +188,60 @@ def test_batched_graph_cache_matches_vmap_and_falls_back_inside_transforms():
     x = traj.clone().requires_grad_(True)
     (g_auto,) = torch.autograd.grad(graph.per_particle(keypoints, x).sum(), x)
     torch.testing.assert_close(g_func, g_auto, rtol=0, atol=1e-7)
+
+
+def traced(fn, K_=K):
+    keypoints = torch.rand(K_, 3)
+    traj = torch.rand(1, T, 3)
+    return trace_stage(fn, keypoints, particle_batch(traj[0]).contiguous())
+
+
+def test_recorded_shapes_are_checked_on_meta_before_anything_runs(good_description):
+    lying = tampered(good_description, lambda d: d["nodes"][-1].update(shape=[7]))
+    with pytest.raises(GraphError, match="recorded shape"):
+        ReplayGraph.from_dict(lying)
+    graph = ReplayGraph.from_dict(good_description)
+    assert graph.cost.nodes == graph.num_ops and 0 < graph.cost.elements < graph.cost.work
+
+
+@pytest.mark.parametrize("fn", [
+    lambda k, a: k.repeat_interleave((k[:, 0] * 3).long(), dim=0).sum() + a.sum(),
+    lambda k, a: k[k[:, 0] > 0.5].sum() + a.sum(),
+], ids=["repeat_interleave_by_tensor", "boolean_mask"])
+def test_data_dependent_sizes_are_refused(fn):
+    with pytest.raises(GraphTooLarge, match="depends on data|depend on the"):
+        ReplayGraph.from_dict(traced(fn))
+
+
+def test_work_counts_matrix_products():
+    def bmm(k, a):
+        x = a.reshape(2, 1, -1)[:, :, :1].expand(-1, 60, 60)
+        return torch.bmm(x, x).mean() + a.sum()
+
+    description = traced(bmm)
+    cost = ReplayGraph.from_dict(description).cost
+    assert cost.work >= 2 * 2 * 60 ** 3  # 2 FLOPs per multiply-add, batch of two
+    with pytest.raises(GraphTooLarge, match="FLOPs"):
+        ReplayGraph.from_dict(description, GraphLimits(max_work=cost.work - 1))
+
+
+@pytest.mark.parametrize("fn, ok", [
+    (lambda k, a: k[torch.tensor([3, 14])].sum() + a.sum(), True),
+    (lambda k, a: k[(a[:, 0, 0] * 10).long().clamp(0, 14)].sum() + a.sum(), True),
+    (lambda k, a: k[torch.cdist(a[:, -1], k).argmin(dim=-1)].sum() + a.sum(), True),
+    (lambda k, a: k[torch.sort(k[:, 2]).indices[:3]].sum() + a.sum(), True),
+    (lambda k, a: k[(a[:, 0, 0] * 100).long() % 15].sum() + a.sum(), True),
+    (lambda k, a: k.index_select(0, torch.arange(0, 15, 2)).sum() + a.sum(), True),
+    (lambda k, a: k[(a[:, 0, 0] * 10).long()].sum() + a.sum(), False),
+    (lambda k, a: k[torch.norm(a, dim=-1).argmin(dim=1)].sum() + a.sum(), False),  # T > K
+    (lambda k, a: k[torch.tensor([-15, -1])].sum() + a.sum(), True),
+    (lambda k, a: torch.gather(k, 0, (a[:, :3, :] * 9).long().clamp(max=20)[0]).sum(), False),
+], ids=["constant", "clamped", "argmin_of_dim", "sort_indices", "remainder", "arange",
+        "from_trajectory", "argmin_of_longer_dim", "negative_wraps", "half_clamped"])
+def test_indices_must_be_provably_in_range(fn, ok):
+    description = traced(fn)
+    if ok:
+        ReplayGraph.from_dict(description)
+    else:
+        with pytest.raises(IndexOutOfRange, match="clamp it first"):
+            ReplayGraph.from_dict(description)

@@ -133,3 +133,43 @@ def test_dead_worker_replaced_and_wall_clock_kill():
         assert info.value.reason == "resource" and "wall-clock" in info.value.message
         assert pool.stats["cold_starts"] == 1 and pool.stats["workers_started"] >= 2
         assert time.monotonic() - started < 60.0
+
+
+def test_parent_costs_are_measured_at_the_deployment_batch(paper_program, sandbox_pool):
+    (cost,) = paper_program.costs
+    assert cost["batch"] == sandbox_pool.config.deployment_batch == 20
+    assert 0 < cost["reward_ms"] < sandbox_pool.config.max_reward_ms
+    assert 0 < cost["elements"] <= cost["work"] <= sandbox_pool.config.graph.max_work
+
+
+def test_a_slow_replay_is_a_resource_rejection(paper_program):
+    from rewards.program import _check_in_parent
+
+    config = SandboxConfig(max_reward_ms=1e-6)
+    with pytest.raises(ProgramRejected) as info:
+        _check_in_parent(paper_program.graph(1), paper_program.probes[0], 1, K, T, config)
+    assert info.value.reason == "resource" and "batch 20" in info.value.message
+
+
+def test_a_replay_that_raises_in_the_parent_is_a_rejection(sandbox_pool, monkeypatch):
+    """Whatever the replay in this process raises becomes ProgramRejected, never escapes."""
+    from rewards.graph import ReplayGraph
+
+    def broken(self, keypoints, traj):
+        raise RuntimeError("index 99 is out of bounds for dimension 0 with size 15")
+
+    monkeypatch.setattr(ReplayGraph, "per_particle", broken)
+    with pytest.raises(ProgramRejected) as info:
+        compile_program(TWO_STAGES, K, T, pool=sandbox_pool)
+    assert info.value.reason == "runtime" and "out of bounds" in info.value.message
+
+
+def test_sandbox_config_travels_as_plain_json_without_vls():
+    """rewards never imports vls (layering): the worker's settings are plain dataclass JSON."""
+    import subprocess
+    import sys
+
+    code = ("import sys; from rewards.pool import SandboxConfig as C; "
+            "c = C(deployment_batch=7); assert C.from_json(c.to_json()) == c; "
+            "assert not [m for m in sys.modules if m == 'vls' or m.startswith('vls.')]")
+    subprocess.run([sys.executable, "-c", code], check=True, timeout=120)

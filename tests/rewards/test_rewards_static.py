@@ -126,3 +126,55 @@ def test_rejected_is_plain_data_and_picklable():
     assert ProgramRejected.from_dict(rej.to_dict()).message == rej.message
     with pytest.raises(ValueError, match="unknown rejection reason"):
         ProgramRejected("bogus", "x")
+
+
+@pytest.mark.parametrize("expression", [
+    " * ".join(["99999999"] * 41),         # a product of big literals
+    "99999999 ** 64",                       # one big power
+    "(2 ** 60) ** 60 // 3",                 # a power of a power
+])
+def test_huge_integer_constants_are_clean_rejections(expression):
+    """Folding stops at the limit: no OverflowError, no huge integer, a short message."""
+    rej = rejected(stage(f"n = {expression}\nreturn action_sequence.sum() * 0 + n"))
+    assert rej.reason == "resource" and len(rej.message) < 300
+    assert "exceeds" in rej.message and rej.line == 4
+
+
+def test_comprehension_variables_live_only_inside():
+    check_source(stage("a = [i * 2 for i in range(3)]\n"
+                       "b = [x + i for x in a for i in range(2) if x > i]\n"
+                       "return action_sequence.sum() * len(b)"))
+    rej = rejected(stage("a = [num_stages for num_stages in range(2)]\n"
+                         "return action_sequence.sum() * num_stages"))
+    assert rej.reason == "forbidden" and "num_stages" in rej.message and rej.line == 5
+
+
+@pytest.mark.parametrize("body, word", [
+    ("def f(x):\n    return x\nreturn action_sequence.sum()", "nested functions"),
+    ("len = action_sequence.sum\nreturn len()", "cannot be rebound"),
+    ("torch = 1\nreturn action_sequence.sum()", "cannot be rebound"),
+    ("x = torch.norm(action_sequence, 2, -1, False, keypoints)\nreturn x.sum()", "positional"),
+    ("x = torch.nn.functional.relu(action_sequence, True)\nreturn x.sum()", "positional"),
+    ("x = torch.zeros(3, device=0)\nreturn action_sequence.sum() + x.sum()", "device"),
+    ("x = action_sequence.to(0)\nreturn x.sum()", "device"),
+    ("x = action_sequence.new_tensor([1.0])\nreturn x.sum()", "new_tensor"),
+])
+def test_scope_and_argument_holes_are_closed(body, word):
+    rej = rejected(stage(body))
+    assert rej.reason == "forbidden" and word in rej.message
+
+
+def test_program_torch_holds_only_the_allowlist():
+    import torch
+
+    from rewards.static_check import TORCH_PATHS, program_torch
+
+    namespace = program_torch(torch)
+    assert not hasattr(namespace, "load") and not hasattr(namespace, "ops")
+    assert namespace.nn.functional.softmax is torch.nn.functional.softmax
+    assert set(vars(namespace)) <= {p.split(".")[0] for p in TORCH_PATHS}
+    assert namespace.tensor([1.0, 2.0]).tolist() == [1.0, 2.0]
+    with pytest.raises(ProgramRejected, match="outside the traced graph"):
+        namespace.tensor([torch.ones(())])
+    with pytest.raises(ProgramRejected, match="outside the traced graph"):
+        namespace.as_tensor(((1.0, torch.ones(())),))

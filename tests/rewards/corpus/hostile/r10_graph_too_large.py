@@ -1,5 +1,5 @@
 # expect: resource
-# Unrolls into more ATen ops than a reward graph may hold (the test pool allows 1000).
+# Unrolls into more ATen ops than a reward graph may hold (the default limit is 1000).
 num_stages = 1
 
 def stage1_guidance(keypoints, action_sequence):
