@@ -4,11 +4,16 @@
 node to ``IntervalTracker.step``. The tracker keeps, per tensor, a closed interval
 ``(lo, hi)`` that holds every element for every possible input, or ``None`` when nothing is
 known (the inputs themselves, and any op without a rule here). The rules are sound
-over-approximations (``x.clamp(0, 14)`` lies in [0, 14]; ``argmin`` over a dimension of size
+over-approximations (``i.clamp(0, 14)`` lies in [0, 14]; ``argmin`` over a dimension of size
 m in [0, m-1]; ``arange``, constants and factories are exact), so when an index fed to
 ``gather``, ``index_select`` or ``index`` has a known interval inside its dimension, no
 trajectory or keypoint set can make the replay raise there. An index whose interval is unknown
-or too wide is reported; the program can always fix it with an explicit ``clamp``.
+or too wide is reported; the program can always fix it with an explicit ``clamp`` of the
+integer index.
+
+Two things no interval survives: a float turned into an integer (NaN passes through
+``clamp`` and becomes INT64_MIN), and an integer interval that leaves its dtype's range
+(the value wraps). Both give an unknown interval.
 """
 
 from __future__ import annotations
@@ -69,6 +74,17 @@ def _clamped(x: Interval, low: Interval, high: Interval) -> Interval:
     return _checked(lo, hi)
 
 
+def _fits(known, value):
+    """``known`` for integer outputs only when it fits their dtype (else the value wraps)."""
+    if isinstance(known, list):
+        return [_fits(k, v) for k, v in zip(known, value, strict=True)]
+    if known is None or not isinstance(value, torch.Tensor) or value.is_floating_point() \
+            or value.dtype == torch.bool:
+        return known
+    info = torch.iinfo(value.dtype)
+    return known if info.min <= known[0] and known[1] <= info.max else None
+
+
 def _dim_size(t: torch.Tensor, dim) -> int:
     if dim is None:
         return t.numel()
@@ -106,8 +122,8 @@ class IntervalTracker:
             return None
         packet = fn._opname
         problem = self._index_problem(packet, raw_args, args)
-        self._known[name] = self._transfer(packet, fn._overloadname, raw_args, raw_kwargs,
-                                           args, value)
+        known = self._transfer(packet, fn._overloadname, raw_args, raw_kwargs, args, value)
+        self._known[name] = _fits(known, value)
         return problem
 
     def _index_problem(self, packet: str, raw_args: tuple, args: list) -> str | None:
@@ -168,13 +184,11 @@ class IntervalTracker:
         if packet == "where":
             return _union(of(a[1]), of(a[2]))
         if packet == "_to_copy":
-            src = of(a[0])
-            if src is None or value.is_floating_point():
-                return src
             if value.dtype == torch.bool:
                 return (0.0, 1.0)
-            return (float(math.trunc(src[0])), float(math.trunc(src[1]))) \
-                if all(map(math.isfinite, src)) else None
+            if not value.is_floating_point() and args[0].is_floating_point():
+                return None  # a float may be NaN, whatever its interval says
+            return of(a[0])
         return self._arithmetic(packet, a, kw, value)
 
     def _arithmetic(self, packet: str, a: tuple, kw: dict, value) -> Interval:

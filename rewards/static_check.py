@@ -35,6 +35,7 @@ out-of-place (``x += y`` becomes ``x = x + y``, so no tensor is modified in plac
 from __future__ import annotations
 
 import ast
+import logging
 import re
 from dataclasses import dataclass
 
@@ -43,6 +44,7 @@ from rewards.errors import ProgramRejected
 STAGE_RE = re.compile(r"^stage([1-9][0-9]?)_guidance$")
 EINSUM_RE = re.compile(r"^[a-zA-Z.,\->\s]{1,64}$")
 PROGRAM_FILENAME = "<reward program>"
+logger = logging.getLogger(__name__)
 
 # Dotted paths below ``torch`` a program may use: pure tensor math, creation and constants.
 # Absent on purpose: load/save/from_file, ops, hub, compile, jit, set_* and manual_seed,
@@ -209,6 +211,18 @@ def check_source(source: str, limits: StaticLimits | None = None) -> CheckedProg
     limits = limits or StaticLimits()
     if not isinstance(source, str):
         raise TypeError(f"reward program source must be str, got {type(source).__name__}")
+    try:
+        return _check(source, limits)
+    except ProgramRejected:
+        raise
+    except Exception as exc:  # noqa: BLE001 - a fault of the gate itself: fail closed
+        logger.exception("static gate failed on a program; rejecting it")
+        reason = "resource" if isinstance(exc, (RecursionError, MemoryError)) else "forbidden"
+        reject(reason, f"the static gate could not analyse this program ({type(exc).__name__}"
+               f": {str(exc)[:160]}); write it more simply.")
+
+
+def _check(source: str, limits: StaticLimits) -> CheckedProgram:
     if len(source) > limits.max_chars:
         reject("resource", f"program has {len(source)} characters; the limit is "
                f"{limits.max_chars}. Write shorter stage functions.")
@@ -318,6 +332,11 @@ def _check_signature(fn: ast.FunctionDef | ast.AsyncFunctionDef, index: int) -> 
         reject("structure", f"{fn.name} has annotations; it {bad}", fn, stage=index)
     if a.args[0].arg == a.args[1].arg:
         reject("structure", f"{fn.name} repeats a parameter name", fn, stage=index)
+    for arg in a.args:
+        if arg.arg in BUILTINS or arg.arg == "torch" or arg.arg.startswith("__"):
+            reject("structure", f"{fn.name}: parameter {arg.arg!r} would hide "
+                   f"{'torch' if arg.arg == 'torch' else 'a builtin'}; it {bad}", arg,
+                   stage=index)
     if not any(isinstance(n, ast.Return) and n.value is not None for n in ast.walk(fn)):
         reject("structure", f"{fn.name} never returns a value; end it with "
                "`return reward.mean()`.", fn, stage=index)

@@ -236,8 +236,12 @@ def test_work_counts_matrix_products():
     (lambda k, a: k[torch.norm(a, dim=-1).argmin(dim=1)].sum() + a.sum(), False),  # T > K
     (lambda k, a: k[torch.tensor([-15, -1])].sum() + a.sum(), True),
     (lambda k, a: torch.gather(k, 0, (a[:, :3, :] * 9).long().clamp(max=20)[0]).sum(), False),
+    (lambda k, a: k[(a[:, 0, 0] * 10).clamp(0, 14).long()].sum() + a.sum(), False),  # NaN
+    (lambda k, a: k[torch.div(a[:, 0, 0].long() % 15 * 2 ** 62, 2 ** 62,
+                              rounding_mode="floor")].sum() + a.sum(), False),
 ], ids=["constant", "clamped", "argmin_of_dim", "sort_indices", "remainder", "arange",
-        "from_trajectory", "argmin_of_longer_dim", "negative_wraps", "half_clamped"])
+        "from_trajectory", "argmin_of_longer_dim", "negative_wraps", "half_clamped",
+        "float_clamped_then_cast", "int64_overflow"])
 def test_indices_must_be_provably_in_range(fn, ok):
     description = traced(fn)
     if ok:

@@ -111,6 +111,8 @@ def test_size_limits_are_resource_rejections():
     ("num_stages = 1\ndef stage2_guidance(k, a):\n    return a.sum()\n", "structure"),
     ("num_stages = 1\ndef stage1_guidance(k):\n    return k.sum()\n", "structure"),
     ("num_stages = 1\nasync def stage1_guidance(k, a):\n    return a.sum()\n", "structure"),
+    ("num_stages = 1\ndef stage1_guidance(torch, a):\n    return torch.norm(a)\n", "structure"),
+    ("num_stages = 1\ndef stage1_guidance(len, a):\n    return a.sum()\n", "structure"),
     ("import os\nnum_stages = 1\n", "forbidden"),
 ])
 def test_structure_and_import_reasons(source, reason):
