@@ -121,8 +121,15 @@ class IntervalTracker:
             self._known[name] = parent[raw_args[1]] if isinstance(parent, list) else parent
             return None
         packet = fn._opname
-        problem = self._index_problem(packet, raw_args, args)
-        known = self._transfer(packet, fn._overloadname, raw_args, raw_kwargs, args, value)
+        try:
+            problem = self._index_problem(packet, raw_args, args)
+        except (IndexError, TypeError, KeyError, AttributeError):
+            problem = "its index arguments have a form the range check does not know"
+        try:
+            known = self._transfer(packet, fn._overloadname, raw_args, raw_kwargs, args,
+                                   value)
+        except (IndexError, TypeError, KeyError, AttributeError, ValueError):
+            known = None  # an argument layout without a rule: nothing is known
         self._known[name] = _fits(known, value)
         return problem
 
@@ -203,10 +210,11 @@ class IntervalTracker:
             return _clamped(x, of(a[1]), None)
         if packet == "minimum":
             return _clamped(x, None, of(a[1]))
-        if packet in ("add", "sub", "rsub"):
-            y = _scaled(of(a[1]), of(kw.get("alpha", 1)))
-            return _shift(y, x, -1) if packet == "rsub" else _shift(x, y, 1 if packet == "add"
-                                                                   else -1)
+        if packet in ("add", "sub"):  # self + alpha * other, self - alpha * other
+            return _shift(x, _scaled(of(a[1]), of(kw.get("alpha", 1))),
+                          1 if packet == "add" else -1)
+        if packet == "rsub":  # other - alpha * self
+            return _shift(of(a[1]), _scaled(x, of(kw.get("alpha", 1))), -1)
         if packet == "mul":
             return _scaled(x, of(a[1]))
         if packet == "neg":
