@@ -17,9 +17,9 @@ def test_overlap_counts_the_control_steps_the_robot_would_wait():
 
 def test_phase_split_names_the_phases_and_the_rest():
     ph = phase_split({"steer/base_prediction": 60.0, "steer/reward": 20.0, "steer/resample": 1.0,
-                      "steer/step": 5.0}, 100.0)
+                      "steer/step": 5.0, "steer/final": 2.0})
     assert ph == {"network": 60.0, "reward+FK": 20.0, "repulsion": 0.0, "resampling": 1.0,
-                  "other": 19.0}
+                  "other": 7.0}
 
 
 def test_success_vs_latency_sums_cells_per_policy_and_method():

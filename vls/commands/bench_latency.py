@@ -13,7 +13,8 @@ Overlap: a chunk of ``E`` executed actions lasts ``E · control_dt`` (8 × 0.1 s
 after the previous chunk ends (what the runner does today), the robot waits for every chunk's
 whole compute time; computed while the previous chunk executes (real-time chunking, the executed
 prefix fixed), it waits only for the part beyond ``E · control_dt``. For each method the bench
-reports both shares of control steps spent waiting, from its measured chunk times, and the
+reports both shares of control steps spent waiting, from its measured chunk times (wall, and
+CPU time of this process: what a core of its own would give on a shared machine), and the
 real-time factor (median chunk time / ``E · control_dt``; ≤ 1 means the overlapped robot never
 waits at the median).
 """
@@ -73,10 +74,13 @@ PHASES = {  # report name -> profiler ranges
 }
 
 
-def phase_split(ranges: dict[str, float], total_ms: float) -> dict[str, float]:
-    """Profiler ``steer/*`` totals -> the bench's phases plus ``other`` (of ``total_ms``)."""
+def phase_split(ranges: dict[str, float]) -> dict[str, float]:
+    """Profiler ``steer/*`` totals of one chunk -> the bench's phases plus ``other`` (the other
+    ``steer/*`` ranges: step, guidance clip, MCMC re-noising, final scoring); the ranges do not
+    nest, so the phases add up to the chunk's profiled time."""
+    named = {k for keys in PHASES.values() for k in keys}
     out = {name: sum(ranges.get(k, 0.0) for k in keys) for name, keys in PHASES.items()}
-    out["other"] = max(total_ms - sum(out.values()), 0.0)
+    out["other"] = sum(v for k, v in ranges.items() if k not in named)
     return {k: round(v, 2) for k, v in out.items()}
 
 
@@ -114,6 +118,7 @@ def run_latency(args: argparse.Namespace) -> int:
     )
     from vls.config import build_config, save_config, to_dict
     from vls.steering import SteeringConfig, load_preset, resolve_method, steer
+    from vls.steering.sampler import step_plan
 
     torch.manual_seed(args.seed)
     if args.threads < 1:
@@ -149,6 +154,9 @@ def run_latency(args: argparse.Namespace) -> int:
         rfn = None if name == "base" else reward_fn
         steer(policy, cond, rfn, adapter if rfn is not None else None, cfgs[name], generator=gen)
 
+    def plan(cfg):
+        return step_plan(cfg, policy.schedule, len(policy.schedule.grid(cfg.num_steps)))
+
     for i in range(args.warmup):
         for name in names:
             chunk(name, args.seed + i)
@@ -179,9 +187,12 @@ def run_latency(args: argparse.Namespace) -> int:
             "all_ms": [round(t, 3) for t in times[name]],
             "mcmc_steps": cfg.inner_steps(policy.schedule) if cfg.mcmc_schedule is None
             else cfg.mcmc_schedule,
-            "phases_ms": phase_split(ranges, med[name]) if ranges else {},
+            "mcmc_per_step": [p.mcmc for p in plan(cfg)],
+            "network_passes": sum(p.mcmc for p in plan(cfg)),
+            "phases_ms": phase_split(ranges) if ranges else {},
             "profile_ranges_ms": {k: round(v, 3) for k, v in ranges.items()},
             "overlap": overlap(times[name], exec_steps, args.control_dt),
+            "overlap_cpu": overlap(cpu[name], exec_steps, args.control_dt),
         }
     if profiles:
         (out / "profile.txt").write_text("\n".join(profiles))
@@ -227,27 +238,29 @@ def format_tables(result: dict) -> str:
         f"threads: {result['threads']}   load: {result.get('load_average')}",
         f"B={result['B']} T={result['T']} steps={result['steps']} repeats={result['repeats']}",
         "",
-        f"{'method':<22}{'M':>10}{'median ms':>11}{'ratio':>7}{'CPU ms':>9}{'ratio':>7}"
+        f"{'method':<22}{'passes':>7}{'median ms':>11}{'ratio':>7}{'CPU ms':>9}{'ratio':>7}"
         f"{'network':>9}{'reward+FK':>10}{'repulse':>8}{'resamp':>7}{'other':>7}",
     ]
     for name, row in ms.items():
         ph = row["phases_ms"]
         share = {k: (f"{v / sum(ph.values()):.0%}" if ph and sum(ph.values()) else "-")
                  for k, v in ph.items()} if ph else {}
-        m = row["mcmc_steps"]
-        m = str(m) if isinstance(m, int) else "".join(str(v) for v in m)
-        lines.append(f"{name:<22}{m:>10}{row['median_ms']:>11.1f}{row['ratio']:>7.2f}"
+        lines.append(f"{name:<22}{row['network_passes']:>7}{row['median_ms']:>11.1f}{row['ratio']:>7.2f}"
                      f"{row['cpu_ms']:>9.1f}{row['cpu_ratio']:>7.2f}"
                      + "".join(f"{share.get(k, '-'):>{w}}" for k, w in
                                (("network", 9), ("reward+FK", 10), ("repulsion", 8),
                                 ("resampling", 7), ("other", 7))))
     lines += ["", "wall ms and CPU ms (this process) are medians of interleaved repeats; phase shares "
               "are of one profiled chunk per method (profiler on)", "",
-              f"{'overlap':<22}{'RT factor':>10}{'wait, sequential':>18}{'wait, overlapped':>18}"]
+              f"{'overlap (wall | CPU)':<22}{'RT factor':>14}{'wait, sequential':>20}"
+              f"{'wait, overlapped':>20}"]
     for name, row in ms.items():
-        o = row["overlap"]
-        lines.append(f"{name:<22}{o['real_time_factor']:>10.2f}"
-                     f"{o['sequential_wait_share']:>18.1%}{o['overlapped_wait_share']:>18.1%}")
+        o, c = row["overlap"], row["overlap_cpu"]
+        lines.append(f"{name:<22}{o['real_time_factor']:>7.2f}{c['real_time_factor']:>7.2f}"
+                     f"{o['sequential_wait_share']:>10.0%}{c['sequential_wait_share']:>10.0%}"
+                     f"{o['overlapped_wait_share']:>10.0%}{c['overlapped_wait_share']:>10.0%}")
+    lines.append("(CPU: the same chunks timed by this process's CPU time, what a core of its own "
+                 "would give)")
     table = result.get("success_vs_latency")
     if table:
         lines += ["", f"success vs latency ({result['results_file']})",

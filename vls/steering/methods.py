@@ -19,6 +19,8 @@ outside the training region need. Plug-ins add names with
 | ``vls-no-rbf`` | no repulsion |
 | ``vls-no-mcmc`` | one update per denoising step (M = 1) |
 | ``vls-mcmc-early`` | M inner updates only in the first 20% of the denoising steps (``mcmc_window = [0, 0.2]``), one elsewhere |
+| ``vls-mcmc-late`` | M inner updates only in the last 20% of the denoising steps (``mcmc_window = [0.8, 1]``), one elsewhere |
+| ``vls-mcmc-2`` | two inner updates on every denoising step (``mcmc_steps = 2``) |
 | ``vls-mcmc-first`` | M inner updates only on the first (noisiest) denoising step (``mcmc_window = [0, 0.1]`` at 10 steps) |
 | ``vls-fixed-lambda`` | λ = λ_max on every chunk (no Eq. 8) |
 | ``vls-single-threshold`` | one switching threshold instead of the Schmitt trigger |
@@ -102,6 +104,16 @@ def _no_mcmc(s, c):
 @register_method("vls-mcmc-early")
 def _mcmc_early(s, c):
     return replace(s, mcmc_window=[0.0, 0.2], mcmc_schedule=None), c
+
+
+@register_method("vls-mcmc-late")
+def _mcmc_late(s, c):
+    return replace(s, mcmc_window=[0.8, 1.0], mcmc_schedule=None), c
+
+
+@register_method("vls-mcmc-2")
+def _mcmc_2(s, c):
+    return replace(s, mcmc_steps=2, mcmc_window=[0.0, 1.0], mcmc_schedule=None), c
 
 
 @register_method("vls-mcmc-first")
