@@ -181,23 +181,34 @@ def _deep_merge(a: dict, b: dict) -> dict:
 
 def field_docs(cls: type) -> dict[str, str]:
     """``{field: doc}`` from a config dataclass's docstring, where fields are documented as
-    ``name: text`` (or ``a / b: text``, ``a, b: text``) lines with indented continuations."""
+    ``name: text`` (or ``a / b: text``, ``a, b: text``; several per line joined by ``; ``)
+    with continuation lines below; a blank line ends a field's text."""
     names = {f.name for f in dataclasses.fields(cls)}
     docs: dict[str, str] = {}
     current: list[str] = []
+    key_re = re.compile(r"^([A-Za-z_][\w ,/]*?):(?:\s+(.*))?$")
+
+    def keys_of(text: str) -> tuple[list[str], str] | None:
+        m = key_re.match(text)
+        if not m:
+            return None
+        keys = [k.strip() for k in re.split(r"[,/]", m.group(1))]
+        return (keys, (m.group(2) or "").strip()) if keys and all(k in names for k in keys) else None
+
     for line in (cls.__doc__ or "").splitlines():
-        m = re.match(r"^\s{0,8}([A-Za-z_][\w ,/]*?):\s+(.*)$", line)
-        keys = [k.strip() for k in re.split(r"[,/]", m.group(1))] if m else []
-        if keys and all(k in names for k in keys):
-            current = keys
-            for k in keys:
-                docs[k] = m.group(2).strip()
-        elif current and line.startswith((" " * 8, "\t")) and line.strip():
-            for k in current:
-                docs[k] += " " + line.strip()
-        else:
+        if not line.strip():
             current = []
-    return docs
+            continue
+        for part in re.split(r";\s+(?=[A-Za-z_][\w ,/]*?:(?:\s|$))", line.strip()):
+            found = keys_of(part)
+            if found:
+                current = found[0]
+                for k in current:
+                    docs[k] = found[1]
+            elif current:
+                for k in current:
+                    docs[k] = f"{docs[k]} {part}".strip()
+    return {k: v.rstrip(";").strip() for k, v in docs.items()}
 
 
 def describe(cls: type, prefix: str = "", value: Any = None) -> list[dict[str, str]]:
