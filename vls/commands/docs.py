@@ -253,8 +253,11 @@ def write_results_docs(source: str | Path, out: str | Path, *, command: str | No
         if start in text and end in text:
             head, rest = text.split(start, 1)
             _, tail = rest.split(end, 1)
+            import os
+
+            link = Path(os.path.relpath(out.resolve(), target.parent.resolve())).as_posix()
             block = (f"{start}\n{readme_table(rows)}\n\nSuite `{name}`, commit {_commit()}; "
-                     f"every method and interval in [{out.as_posix()}]({out.as_posix()}).\n{end}")
+                     f"every method and interval in [{link}]({link}).\n{end}")
             target.write_text(head + block + tail)
             written.append(target)
     return written
