@@ -101,6 +101,10 @@ def test_cuda_without_cuda_is_a_usage_error(tmp_path, capsys):
     _one_line_error(capsys, "--device cuda", "no usable CUDA")
     assert main(["bench", "latency", "--toy", "--device", "cuda", "--out", str(tmp_path)]) == 2
     _one_line_error(capsys, "no usable CUDA")
+    assert main(["eval", "--suite", "suites/quick.yaml", "--set", "device=cuda",
+                 "--out", str(tmp_path / "e")]) == 2  # refused before any worker starts
+    _one_line_error(capsys, "no usable CUDA")
+    assert not (tmp_path / "e" / "episodes").exists()
 
 
 def test_a_huge_batch_is_refused_before_it_allocates(tmp_path, capsys):

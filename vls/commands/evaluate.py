@@ -72,6 +72,7 @@ def _suite_path(text: str) -> Path:
 def _preflight(suite) -> None:
     """Fail before any worker starts when a cell's run config or checkpoint is unusable (every
     episode of it would crash the same way)."""
+    from vls.commands.checks import check_batch_size, check_device
     from vls.evaluation import make_jobs
     from vls.policies import load_policy
 
@@ -84,6 +85,8 @@ def _preflight(suite) -> None:
         if job.cell in seen:
             continue
         cfg = job_config(job)  # raises ValueError on a bad name or override
+        check_device(cfg.device)
+        check_batch_size(cfg.steering.batch_size)
         seen[job.cell] = cfg.checkpoint
     for checkpoint in sorted(set(seen.values())):
         load_policy(checkpoint, "cpu")  # FileNotFoundError / CheckpointError (a ValueError)
@@ -93,7 +96,8 @@ def _job_config():
     """``job_config(job) -> RunConfig`` wherever the eval jobs live (they move out of the runner)."""
     import importlib
 
-    for module in ("vls.evaluation.jobs", "vls.evaluation.episode", "vls.evaluation", "vls.runner"):
+    for module in ("vls.evaluation.run_job", "vls.evaluation.jobs", "vls.evaluation.episode",
+                   "vls.evaluation", "vls.runner"):
         try:
             fn = getattr(importlib.import_module(module), "job_config", None)
         except ImportError:
@@ -151,6 +155,8 @@ def run(args: argparse.Namespace) -> int:
     errors = sum(r["errors"] for r in out["rows"])
     if errors:
         print(f"{errors} episode(s) crashed; their errors are in {args.out}/episodes/*/*.json")
+        if errors == sum(r["n"] for r in out["rows"]):
+            code = 1
     steered_rows = [r for r in out["rows"] if r["method"] != "base"]
     unsteered = sum(int(r.get("unsteered") or 0) for r in steered_rows)
     if unsteered:
