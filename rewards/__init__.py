@@ -1,8 +1,10 @@
 """Reward programs: the contract, the sandbox that validates VLM-written code, and graph replay.
 
 Generated Python never runs in the caller's process: ``compile_program`` checks the source's
-syntax tree here, validates and traces it in a locked-down worker process, and returns a
-``RewardProgram`` that replays the traced tensor graph with this process's own op table.
+syntax tree here, validates and traces it in a locked-down worker process, checks the traced
+graph here (shapes, cost and index ranges from shapes alone, then a timed replay at the
+deployment batch), and returns a ``RewardProgram`` that replays it with this process's own op
+table. Anything a program can cause surfaces as ``ProgramRejected``.
 
     from rewards import compile_program, ProgramRejected
     prog = compile_program(source, num_keypoints=15, horizon=16)

@@ -2,8 +2,8 @@
 
 Each worker is a fresh interpreter started with ``subprocess`` (never a fork of this process,
 which may hold torch, CUDA or threads): ``python -I -c <boot>``, an environment holding only
-thread-count settings, and an empty temporary working directory that is removed when the
-worker ends. A worker boots (imports torch, warms up the tracer, locks itself down) in the
+thread-count settings and no visible GPU, and an empty temporary working directory that is
+removed when the worker ends (the worker then locks itself down: ``rewards.isolation``). A worker boots (imports torch, warms up the tracer, locks itself down) in the
 background while the pool hands out the ones already ready, so validation in steady state
 costs only the probing and tracing of the program itself.
 

@@ -15,10 +15,12 @@ request per line on stdin and answers one JSON line on its private copy of stdou
           or  {"id": 3, "ok": false, "rejection": {"reason": "contract", "message": ...}}
 
 For each request the worker re-runs the static gate (it never executes an ungated program),
-executes the module's top level (only ``num_stages`` and ``def``s), probes every stage
-(``rewards.probe``), traces it at batch size 1 into ATen ops, checks the ops, and replays its
-own description on fresh inputs against direct execution before answering. Nothing but data
-leaves the process. The worker exits when stdin closes.
+executes the module's top level (only ``num_stages`` and ``def``s) with the gate's restricted
+``torch``, probes every stage (``rewards.probe``), traces it on one particle's batch into ATen
+ops, checks the graph (ops, shapes, cost and index ranges, ``rewards.graph``), and replays its
+own description on fresh inputs against direct execution, requiring finite values and a
+gradient somewhere, before answering. Nothing but data leaves the process. The worker exits
+when stdin closes.
 """
 
 from __future__ import annotations

@@ -89,3 +89,12 @@ def test_former_crashes_are_plain_rejections(shared_pool, capsys, stem, reason):
     captured = capsys.readouterr()
     assert captured.out.startswith(f"REJECTED ({reason}): ")
     assert "Traceback" not in captured.out + captured.err
+
+
+def test_directory_and_binary_files_are_named_errors(capsys, tmp_path):
+    assert main(["check-program", str(tmp_path)]) == 2
+    assert "is a directory" in capsys.readouterr().err
+    binary = tmp_path / "blob.py"
+    binary.write_bytes(b"\xff\xfe\x00\x81")
+    assert main(["check-program", str(binary)]) == 2
+    assert "not a UTF-8 text file" in capsys.readouterr().err

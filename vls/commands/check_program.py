@@ -52,11 +52,17 @@ def run(args) -> int:
     from vls.config import build_config
 
     path = Path(args.file)
+    if path.is_dir():
+        raise ValueError(f"{path} is a directory; give the reward program's .py file")
     if not path.is_file():
         raise FileNotFoundError(f"reward program {path} does not exist")
     if args.keypoints < 1 or args.horizon < 1 or args.batch < 1:
         raise ValueError("--keypoints, --horizon and --batch must be >= 1")
-    source = path.read_text()
+    try:
+        source = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise ValueError(f"{path} is not a UTF-8 text file; a reward program is Python "
+                         "source") from None
     config = build_config(SandboxConfig, args.config, args.overrides)
     if args.trust_generated_code:
         print("WARNING: --trust-generated-code: the program runs UNSANDBOXED in this process.",
