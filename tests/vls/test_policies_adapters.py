@@ -79,3 +79,21 @@ def test_joint_adapter_jacobian_matches_autograd_and_its_trajectory_the_forward_
     out = adapter(qg)
     rows = [torch.autograd.grad(out[..., c].sum(), qg, retain_graph=True)[0] for c in range(3)]
     torch.testing.assert_close(jac, torch.stack(rows, dim=-2)[..., :7])
+
+
+def test_batched_kinematics_match_pytorch_kinematics():
+    """``kinematics="batched"`` is the same chain as the pytorch-kinematics one: trajectory,
+    Jacobian and gradient agree to float64 rounding."""
+    pk = JointToEETrajectory(dtype=torch.float64)
+    fast = JointToEETrajectory(dtype=torch.float64, kinematics="batched")
+    q = 0.8 * torch.randn(3, 5, 8, generator=torch.Generator().manual_seed(0), dtype=torch.float64)
+    torch.testing.assert_close(fast(q), pk(q), rtol=0, atol=1e-12)
+    (p1, j1), (p2, j2) = pk.trajectory_and_jacobian(q), fast.trajectory_and_jacobian(q)
+    torch.testing.assert_close(p2, p1, rtol=0, atol=1e-12)
+    torch.testing.assert_close(j2, j1, rtol=0, atol=1e-12)
+    a, b = q.clone().requires_grad_(True), q.clone().requires_grad_(True)
+    fast(a).square().sum().backward()
+    pk(b).square().sum().backward()
+    torch.testing.assert_close(a.grad, b.grad, rtol=0, atol=1e-12)
+    with pytest.raises(ValueError, match="kinematics"):
+        JointToEETrajectory(kinematics="mujoco")

@@ -37,6 +37,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--compare", default=DEFAULT_COMPARE, metavar="M1,M2,...",
                         help=f"methods timed side by side (default {DEFAULT_COMPARE}; 'base' is the "
                              "plain sampler at the same B)")
+    parser.add_argument("--kinematics", choices=["pk", "batched"], default="pk",
+                        help="the joint->EE adapter's kinematics (JointToEETrajectory): pk "
+                             "(default) or batched; a method named NAME+batched in --compare "
+                             "runs NAME with the batched kinematics beside the default")
     parser.add_argument("--results", metavar="FILE", default=None,
                         help="an eval results.json: adds its success-vs-latency table")
     parser.add_argument("--exec-steps", type=int, default=None,
@@ -117,6 +121,7 @@ def run_latency(args: argparse.Namespace) -> int:
         _timed,
     )
     from vls.config import build_config, save_config, to_dict
+    from vls.policies.adapters import JointToEETrajectory
     from vls.steering import SteeringConfig, load_preset, resolve_method, steer
     from vls.steering.sampler import step_plan
 
@@ -136,6 +141,10 @@ def run_latency(args: argparse.Namespace) -> int:
     policy, policy_name = _policy(args, device)
     T = policy.horizon
     cond, adapter, reward_fn, reward_name = _task_pieces(args, policy, device)
+    adapters = {"pk": adapter, "batched": adapter}
+    if isinstance(adapter, JointToEETrajectory):
+        adapters["batched"] = JointToEETrajectory(device, kinematics="batched")
+        adapter = adapters[args.kinematics]
 
     names = [m.strip() for m in args.compare.split(",") if m.strip()]
     if "base" not in names:
@@ -147,12 +156,14 @@ def run_latency(args: argparse.Namespace) -> int:
     cfgs = {"base": plain_cfg}
     for name in names:
         if name != "base":
-            cfgs[name] = replace(resolve_method(name, steering)[0], batch_size=args.B)
+            method = name.removesuffix("+batched")
+            cfgs[name] = replace(resolve_method(method, steering)[0], batch_size=args.B)
 
     def chunk(name: str, seed: int) -> None:
         gen = torch.Generator(device=device).manual_seed(seed)
         rfn = None if name == "base" else reward_fn
-        steer(policy, cond, rfn, adapter if rfn is not None else None, cfgs[name], generator=gen)
+        ad = adapters["batched"] if name.endswith("+batched") else adapter
+        steer(policy, cond, rfn, ad if rfn is not None else None, cfgs[name], generator=gen)
 
     def plan(cfg):
         return step_plan(cfg, policy.schedule, len(policy.schedule.grid(cfg.num_steps)))
@@ -202,6 +213,7 @@ def run_latency(args: argparse.Namespace) -> int:
         "unsteered_ms": methods["base"]["median_ms"], "steered_ms": main["median_ms"],
         "ratio": main["ratio"], "method": args.method, "preset": args.preset,
         "policy": policy_name, "reward": reward_name, "mcmc_steps": main["mcmc_steps"],
+        "kinematics": args.kinematics,
         "repeats": args.repeats, "threads": torch.get_num_threads(),
         "unsteered_ms_all": methods["base"]["all_ms"], "steered_ms_all": main["all_ms"],
         "phases_ms": main["profile_ranges_ms"], "methods": methods,
