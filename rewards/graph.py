@@ -39,11 +39,11 @@ only, nothing allocated or computed): every output shape must be a function of t
 shapes alone and equal the recorded one, so an op whose size depends on data (a boolean mask,
 ``repeat_interleave`` by a tensor) is refused before anything runs, and the replay can never
 allocate more than it declared. The same pass measures ``GraphCost``: elements created and
-work (FLOPs of matrix products and distance matrices plus every element read or written), per particle, bounded by ``GraphLimits``. It also bounds the
-values of integer tensors (``rewards.intervals``): an index fed to ``gather``,
-``index_select`` or ``index`` must provably lie inside its dimension for every input, so no
-trajectory can make the replay raise (on CUDA: a device-side assert that poisons the
-process's context).
+work (FLOPs of matrix products and distance matrices plus every element read or written), per
+particle, bounded by ``GraphLimits``. It also bounds the values of integer tensors
+(``rewards.intervals``): an index fed to ``gather``, ``index_select`` or ``index`` must
+provably lie inside its dimension for every input, so no trajectory can make the replay raise
+(on CUDA: a device-side assert that poisons the process's context).
 
 Dtype and device. Tensors that the trace created in ``float_dtype`` (constants, factory calls,
 ``.float()``) are created in the floating dtype of the inputs at replay, and every device
@@ -103,8 +103,8 @@ DTYPE_NAMES = {v: k for k, v in DTYPES.items()}
 DATA_DEPENDENT_OVERLOADS = frozenset({
     "aten.repeat_interleave.Tensor", "aten.repeat_interleave.self_Tensor",
 })
-# Ops whose work is not linear in their inputs and outputs: packet -> (argument whose last
-# dimension is contracted, FLOPs per output element and contracted index).
+# Ops whose work is not linear in their inputs and outputs: packet -> (the argument whose last
+# dimension is contracted, FLOPs per output element and per contracted index).
 PRODUCT_OPS = {"mm": (0, 2), "bmm": (0, 2), "mv": (0, 2), "dot": (0, 2), "addmm": (1, 2),
                "_cdist_forward": (0, 3), "_euclidean_dist": (0, 3)}
 MEMORY_FORMATS = {
@@ -133,8 +133,8 @@ class GraphLimits:
     """Bounds on a graph description (checked before replay), per particle.
 
     max_node_elements: any single tensor; max_total_elements: all tensors the graph creates
-    together (bounds the memory of a replay: at batch B at most B * max_total_elements
-    elements, twice that with gradients); max_work: FLOP-equivalents (see ``GraphCost``);
+    together (bounds the memory of a replay: at batch B the forward pass creates at most
+    B * max_total_elements elements); max_work: FLOP-equivalents (see ``GraphCost``);
     max_nodes: operations (bounds the per-call dispatch overhead); max_constant_elements:
     the constants shipped with the graph.
     """
@@ -198,8 +198,8 @@ def resolve_op(name: str):
     if overload.endswith("out") or "_out" in overload:
         raise GraphError(f"op {name!r}: out= overloads are not allowed")
     if name in DATA_DEPENDENT_OVERLOADS:
-        raise GraphTooLarge(f"op {name!r} makes a tensor whose size depends on data (repeat counts "
-                         "from a tensor); use a fixed int or torch.where")
+        raise GraphTooLarge(f"op {name!r} makes a tensor whose size depends on data (repeat "
+                            "counts from a tensor); use a fixed int or torch.where")
     try:
         return getattr(getattr(torch.ops.aten, packet), overload)
     except AttributeError as exc:
@@ -474,10 +474,11 @@ class ReplayGraph:
         if not isinstance(inputs, list) or len(inputs) != 2:
             raise GraphError("a stage graph has exactly two inputs")
         known: set[str] = set()
-        shapes = []
+        shapes, input_names = [], []
         for item in inputs:
             name = _name(item.get("name") if isinstance(item, dict) else None)
             shapes.append(_shape(item.get("shape"), limits))
+            input_names.append(name)
             known.add(name)
         particle = data.get("particle", {"batch": 1, "scale": 1.0})
         if not isinstance(particle, dict) or set(particle) != {"batch", "scale"}:
@@ -548,7 +549,7 @@ class ReplayGraph:
         output = data.get("output")
         if output not in known:
             raise GraphError("graph output refers to an unknown node")
-        cost = _check_shapes(nodes, constants, tuple(zip(("keypoints", "traj"), shapes)),
+        cost = _check_shapes(nodes, constants, tuple(zip(input_names, shapes, strict=True)),
                              float_dtype, limits)
         return cls(data, tuple(nodes), constants, output, tuple(shapes), float_dtype,
                    batch, float(scale), cost)

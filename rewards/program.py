@@ -19,16 +19,18 @@ with a gradient somewhere; at the deployment batch the cached batched path (buil
 must equal the vmap path, and one reward+gradient call must take at most
 ``SandboxConfig.max_reward_ms``.
 
-Parent-side bound. For an accepted program, one ``reward`` call at batch B creates at most
-B * ``GraphLimits.max_total_elements`` tensor elements per stage (250k per particle by default:
-at B = 20, 5e6 elements, 20 MB in float32 and 40 MB in float64; with the gradient's buffers of
-the same sizes at most twice that), costs at most B * ``GraphLimits.max_work``
-FLOP-equivalents forward (2e6 per particle, 4e7 at B = 20; the backward pass is a small
-multiple of it), and dispatches at most ``GraphLimits.max_nodes`` (1000) ops of the particle
-graph. All of it is measured on the meta device from shapes alone before anything runs
-(``rewards.graph``), and the timed call at the deployment batch must stay under
-``SandboxConfig.max_reward_ms`` (100 ms). ``RewardProgram.costs`` holds what each stage
-measured. ``tests/rewards/bench_parent_bound.py`` measures programs built at each limit.
+Parent-side bound. For an accepted program, the forward pass of one ``reward`` call at batch B
+creates at most B * ``GraphLimits.max_total_elements`` tensor elements per stage (250k per
+particle by default: at B = 20, 5e6 elements, 20 MB in float32, 40 MB in float64), costs at
+most B * ``GraphLimits.max_work`` FLOP-equivalents (2e6 per particle, 4e7 at B = 20) and
+dispatches at most ``GraphLimits.max_nodes`` (1000) ops of the particle graph; the backward
+pass works on tensors of the same shapes (a small multiple, not a proven factor). All of it is
+measured on the meta device from shapes alone before anything runs (``rewards.graph``), and
+the timed reward+gradient call at the deployment batch must stay under
+``SandboxConfig.max_reward_ms`` (100 ms). The first call for a new (B, dtype, device) also
+traces the cached batched graph once (time grows with the op count). ``RewardProgram.costs``
+holds what each stage measured; ``tests/rewards/bench_parent_bound.py`` measures programs
+built at each limit.
 
 ``compile_program`` raises only ``ProgramRejected`` for anything a program can cause (and
 ValueError/TypeError for bad arguments); a failure of the replay in this process is a
