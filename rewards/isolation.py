@@ -235,7 +235,8 @@ def readable_roots() -> list[str]:
     """Folders the worker may read beneath: the interpreter's prefixes, ``sys.path`` entries
     outside the project folder (the standard library, site-packages), the ``rewards`` package
     and the worker's own ``/proc/<pid>``. Nothing else: not /etc, /home, /root or the
-    project's other files, and no other process's /proc entry."""
+    project's other files, and no other process's /proc entry (and never ``/`` itself, which
+    would void the rule)."""
     import sys
 
     package = os.path.dirname(os.path.abspath(__file__))
@@ -243,7 +244,7 @@ def readable_roots() -> list[str]:
     roots = {sys.prefix, sys.base_prefix, sys.exec_prefix, sys.base_exec_prefix, package,
              f"/proc/{os.getpid()}"}
     roots |= {p for p in sys.path if p and os.path.abspath(p) != project}
-    return sorted(r for r in roots if os.path.isdir(r))
+    return sorted(r for r in roots if os.path.isdir(r) and os.path.abspath(r) != "/")
 
 
 def _landlock(libc) -> dict:
