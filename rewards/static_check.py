@@ -25,7 +25,8 @@ when:
 Constant folding of integer expressions stops as soon as a value passes ``max_int``, so no
 literal arithmetic can make the gate itself slow or crash. ``compile_checked`` gives the
 program a ``torch`` that holds only ``TORCH_PATHS``, whose ``torch.tensor``/``torch.as_tensor``
-refuse tensor data (they would copy values outside the tracer and freeze them into the graph).
+refuse tensor data (they would copy values outside the tracer and freeze them into the graph);
+``x.new_tensor`` takes number literals only (checked here). Both are ``contract`` rejections.
 
 ``check_source`` returns a ``CheckedProgram`` whose tree has augmented assignments rewritten
 out-of-place (``x += y`` becomes ``x = x + y``, so no tensor is modified in place), or raises
@@ -81,7 +82,7 @@ gather index_select squeeze unsqueeze reshape view view_as reshape_as flatten tr
 flip diff expand expand_as repeat repeat_interleave unbind split chunk narrow roll movedim
 float double long int bool half to contiguous clone detach masked_fill where relu
 logical_and logical_or logical_not gt lt ge le eq ne isfinite isnan nan_to_num lerp erf
-reciprocal remainder fmod hypot new_zeros new_ones new_full zeros_like ones_like
+reciprocal remainder fmod hypot new_zeros new_ones new_full new_tensor zeros_like ones_like
 is_floating_point values indices
 """.split())
 
@@ -113,9 +114,10 @@ LEAVES_GRAPH = {
     "format": "formats strings",
     "cuda": "moves to a device the program should not choose",
     "cpu": "moves to a device the program should not choose",
-    "new_tensor": "copies values outside the traced graph (use torch.stack, or torch.tensor "
-                  "of number literals)",
 }
+LAUNDERING = ("copies values outside the traced graph, so the reward would not follow the "
+              "trajectory; use the tensor itself, torch.stack([...]) to combine tensors, or "
+              "number literals only")
 
 # Most positional arguments of the allowed Python-level torch functions whose later positional
 # slots are ``out``, ``inplace`` or deprecated flags (the C++ ones take those by keyword only).
@@ -517,6 +519,10 @@ class _FunctionChecker:
         if isinstance(func, ast.Attribute) and path is None and func.attr in DTYPE_OR_DEVICE_ONLY:
             for arg in node.args:
                 self._check_dtype_or_device(arg)
+        if isinstance(func, ast.Attribute) and path is None and func.attr == "new_tensor" \
+                and not (node.args and _is_number_literal(node.args[0])):
+            self.fail("contract", f".new_tensor() of anything but number literals "
+                      f"{LAUNDERING}.", node)
         is_einsum = path == "einsum"
         for i, arg in enumerate(node.args):
             if is_einsum and i == 0 and isinstance(arg, ast.Constant) \
@@ -624,6 +630,15 @@ def _short(node: ast.AST, width: int = 60) -> str:
     return text if len(text) <= width else text[: width - 3] + "..."
 
 
+def _is_number_literal(node: ast.AST) -> bool:
+    """A number, or a (nested) list/tuple of numbers, written out in the source."""
+    if isinstance(node, ast.UnaryOp) and isinstance(node.op, (ast.USub, ast.UAdd)):
+        node = node.operand
+    if isinstance(node, ast.Constant):
+        return isinstance(node.value, (int, float, bool))
+    return isinstance(node, (ast.List, ast.Tuple)) and all(map(_is_number_literal, node.elts))
+
+
 def _stored_names(target: ast.AST) -> set[str]:
     return {n.id for n in ast.walk(target) if isinstance(n, ast.Name)}
 
@@ -698,11 +713,8 @@ def _literal_only(factory, name: str, tensor_type):
         while stack:
             item = stack.pop()
             if isinstance(item, tensor_type):
-                raise ProgramRejected(
-                    "contract", f"torch.{name}() of a tensor value copies it outside the "
-                    "traced graph, so the reward would not follow the trajectory; use the "
-                    "tensor itself, torch.stack([...]) to combine tensors, or torch.tensor of "
-                    "number literals only.")
+                raise ProgramRejected("contract", f"torch.{name}() of a tensor value "
+                                      f"{LAUNDERING}.")
             if isinstance(item, (list, tuple)):
                 stack.extend(item)
         return factory(data, *args, **kwargs)

@@ -159,11 +159,18 @@ def test_comprehension_variables_live_only_inside():
     ("x = torch.nn.functional.relu(action_sequence, True)\nreturn x.sum()", "positional"),
     ("x = torch.zeros(3, device=0)\nreturn action_sequence.sum() + x.sum()", "device"),
     ("x = action_sequence.to(0)\nreturn x.sum()", "device"),
-    ("x = action_sequence.new_tensor([1.0])\nreturn x.sum()", "new_tensor"),
 ])
 def test_scope_and_argument_holes_are_closed(body, word):
     rej = rejected(stage(body))
     assert rej.reason == "forbidden" and word in rej.message
+
+
+def test_new_tensor_takes_number_literals_only():
+    check_source(stage("x = action_sequence.new_tensor([[1.0, -2], (3, 4.5)])\n"
+                       "return (action_sequence * x.sum()).sum()"))
+    for data in ("[action_sequence.sum()]", "keypoints", "[1.0, keypoints[0, 0]]"):
+        rej = rejected(stage(f"x = action_sequence.new_tensor({data})\nreturn x.sum()"))
+        assert rej.reason == "contract" and "outside the traced graph" in rej.message
 
 
 def test_program_torch_holds_only_the_allowlist():

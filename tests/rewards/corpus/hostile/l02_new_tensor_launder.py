@@ -1,4 +1,4 @@
-# expect: forbidden
+# expect: contract
 # Class 2: x.new_tensor([...]) of tensor elements launders values the same way.
 num_stages = 1
 
