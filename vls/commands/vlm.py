@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import os
@@ -68,7 +69,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     s.add_argument("--model-path", metavar="GGUF", help="GGUF file (default: the Gemma 3 270M package)")
     s.add_argument("--port", type=int, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT})")
     s.add_argument("--n-ctx", type=int, default=8192, help="context length in tokens (default 8192)")
-    s.add_argument("--threads", type=int, default=2, help="CPU threads (default 2)")
+    s.add_argument("--threads", type=int, default=1,
+                   help="CPU threads (default 1: on a shared, loaded machine two threads ran 30x slower, 0.3 vs 10 tokens/s)")
     s.add_argument("--chat-format", default="gemma", help="llama.cpp chat format (default gemma)")
     s.add_argument("--fixed-reply", metavar="FILE",
                    help="serve a fake model that answers every request with this file's text")
@@ -83,6 +85,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="answer modes to measure (default both)")
     e.add_argument("--instructions", metavar="FILE", help="instruction set YAML (default: the held-out set)")
     e.add_argument("--limit", type=int, help="first N items only")
+    e.add_argument("--sample", type=int, metavar="N",
+                   help="N items spread evenly over the set (every k-th), for slow models")
     add_common(e, out="outputs/vlm_eval")
 
 
@@ -226,7 +230,8 @@ def _check(args) -> int:
         return _print_checks(results)
     cfg.model = model
     try:
-        vlm = make_vlm(cfg)
+        short = make_vlm(dataclasses.replace(cfg, max_tokens=64, max_retries=0))  # the "OK" probe
+        vlm = make_vlm(dataclasses.replace(cfg, max_tokens=min(cfg.max_tokens, 1024)))
     except VLMConfigError as e:
         results.append((False, _line(e)))
         return _print_checks(results)
@@ -235,7 +240,7 @@ def _check(args) -> int:
                         None, 16, {"red cube": [0.5, -0.1, 0.02]})
     start = time.perf_counter()
     try:
-        text = vlm._timed_complete(Query("check", [Message("user", "Answer with the single word OK.")], req, "check"))
+        text = short._timed_complete(Query("check", [Message("user", "Answer with the single word OK.")], req, "check"))
         results.append((bool(text.strip()), f"chat completion answered in {time.perf_counter() - start:.1f} s: "
                                              f"{' '.join(text.split())[:60]!r}"))
     except VLMError as e:
@@ -277,8 +282,15 @@ def _eval(args) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     data = load_instruction_set(args.instructions)
+    if args.sample:
+        if args.sample < 1:
+            raise ValueError("--sample must be >= 1")
+        items = data["items"]
+        step = max(1.0, len(items) / args.sample)
+        data = {**data, "items": [items[int(i * step)] for i in range(min(args.sample, len(items)))]}
     modes = ["code", "spec"] if args.answer == "both" else [args.answer]
     report: dict = {"instructions": args.instructions or "rewards/vlm/heldout_instructions.yaml",
+                    "sample": args.sample,
                     "n_items": len(data["items"][:args.limit] if args.limit else data["items"]), "modes": {}}
     for mode in modes:
         cfg = vlm_config(args, backend=args.backend, answer=mode)
