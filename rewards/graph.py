@@ -68,6 +68,8 @@ logger = logging.getLogger(__name__)
 
 FORMAT = "vls-reward-graph/1"
 MAX_BATCHED_GRAPHS = 8  # cached batched graphs per stage (one per batch size, dtype, device)
+# Tracing a batched graph costs milliseconds per op once; above this many ops vmap runs instead.
+MAX_BATCHED_NODES = 200
 _TRACE_LOCK = threading.Lock()
 
 # ATen operator packets a reward graph may contain (any overload except out= variants).
@@ -585,11 +587,12 @@ class ReplayGraph:
         The first call for a (B, dtype, device) traces this graph's own vmap-ed replay once
         into a batched ATen graph (our ops only: no program code is involved) and checks it
         against the vmap result; later calls run that graph, about twice as fast as vmap.
-        Inside functorch transforms, or where tracing fails, the vmap path runs instead.
+        Inside functorch transforms, for graphs of more than MAX_BATCHED_NODES ops (whose
+        one-off trace would take seconds), or where tracing fails, the vmap path runs instead.
         """
         key = (traj.shape[0], keypoints.dtype, traj.dtype, str(traj.device))
         batched = self._batched.get(key)
-        if batched is None and _traceable(keypoints, traj):
+        if batched is None and self.num_ops <= MAX_BATCHED_NODES and _traceable(keypoints, traj):
             batched = self._build_batched(key, keypoints, traj)
         if batched:
             return batched(keypoints, traj)

@@ -28,7 +28,8 @@ pass works on tensors of the same shapes (a small multiple, not a proven factor)
 measured on the meta device from shapes alone before anything runs (``rewards.graph``), and
 the timed reward+gradient call at the deployment batch must stay under
 ``SandboxConfig.max_reward_ms`` (100 ms). The first call for a new (B, dtype, device) also
-traces the cached batched graph once (time grows with the op count). ``RewardProgram.costs``
+traces the cached batched graph once, for graphs of at most ``rewards.graph.MAX_BATCHED_NODES``
+(200) ops; larger ones always run through vmap, so no first call costs seconds. ``RewardProgram.costs``
 holds what each stage measured; ``tests/rewards/bench_parent_bound.py`` measures programs
 built at each limit.
 
