@@ -6,6 +6,7 @@ import json
 import re
 from pathlib import Path
 
+import pytest
 import yaml
 
 from vls.cli import main
@@ -99,3 +100,22 @@ def test_field_docs_reads_dataclass_docstrings():
     docs = field_docs(RunConfig)
     assert docs["task"] and docs["perturbation"]  # "task / perturbation: ..." documents both
     assert "horizon" in docs["max_steps"]
+
+
+@pytest.mark.slow  # two real episodes (~40 s)
+def test_eval_write_docs_on_a_tiny_suite(tmp_path):
+    suite = tmp_path / "tiny.yaml"
+    suite.write_text(yaml.safe_dump({
+        "name": "tiny", "tasks": [{"task": "touch_cube", "instructions": ["touch the red cube"]}],
+        "perturbations": ["none"], "methods": ["base", "vls"], "policies": ["diffusion"],
+        "episodes": 1, "seed": 1000,
+        "overrides": ["steering.num_steps=2", "steering.batch_size=4", "max_steps=16",
+                      "video.enabled=false"]}))
+    (tmp_path / "README.md").write_text("<!-- RESULTS -->\n<!-- /RESULTS -->\n")
+    out = tmp_path / "docs" / "results.md"
+    assert main(["eval", "--suite", str(suite), "--workers", "0", "--out", str(tmp_path / "ev"),
+                 "--write-docs", str(out)]) == 0
+    page = out.read_text()
+    assert "suite `tiny`" in page and "--write-docs" in page and "| `vls` |" in page
+    assert "Not today's defaults" in page
+    assert "| touch_cube | diffusion |" in (tmp_path / "README.md").read_text()
