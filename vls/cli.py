@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import argparse
 import importlib
-import importlib.util
 import logging
 import os
 import sys
@@ -27,8 +26,6 @@ COMMANDS = {
     "list": "listing",
     "docs": "docs",
 }
-# Commands other engineers add register here when their module exists (vls vlm ...).
-OPTIONAL_COMMANDS = {"vlm": "vlm"}
 
 EPILOG = """\
 typical session:
@@ -57,14 +54,6 @@ def add_common(parser: argparse.ArgumentParser, *, out: str | None = None) -> No
 
 def _load(module: str):
     return importlib.import_module(f"vls.commands.{module}")
-
-
-def _available(commands: dict[str, str]) -> dict[str, str]:
-    out = dict(commands)
-    for name, module in OPTIONAL_COMMANDS.items():
-        if importlib.util.find_spec(f"vls.commands.{module}") is not None:
-            out[name] = module
-    return out
 
 
 def version() -> str:
@@ -100,7 +89,7 @@ def build_parser(commands: dict[str, str]) -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
-    parser = build_parser(_available(COMMANDS))
+    parser = build_parser(COMMANDS)
     args = parser.parse_args(argv)
     if args.command is None:
         parser.print_help()
