@@ -55,9 +55,12 @@ class IsolationLimits:
 
     memory_mb: address space allowed on top of what the warmed-up worker already maps.
     cpu_seconds_lifetime: hard CPU-time cap for the worker's whole life (the pool retires a
-    worker before it gets near it). max_open_files: file-descriptor limit above the ones
-    already open. use_seccomp/use_landlock/use_netns/use_privdrop switch individual layers off
-    for debugging and tests; they are on by default.
+    worker before it gets near it).
+    max_open_files: file-descriptor limit above the ones already open.
+    use_seccomp: the seccomp-BPF syscall filter (on by default; off only to test layers).
+    use_landlock: Landlock's file, network and signal rules (on by default).
+    use_netns: the private network namespace (on by default).
+    use_privdrop: root becomes nobody, and the worker non-dumpable (on by default).
     """
 
     memory_mb: int = 2048

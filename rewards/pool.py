@@ -59,13 +59,17 @@ MAX_ANSWER_BYTES = 32 * 1024 * 1024
 class SandboxConfig:
     """Settings of the sandbox (``--set sandbox.<name>=...`` where a command exposes them).
 
-    pool_size: warm idle workers kept ready. max_uses: programs a worker validates before it
-    is retired. wall_seconds / cpu_seconds: per-program wall-clock and CPU-time budgets.
+    pool_size: warm idle workers kept ready.
+    max_uses: programs a worker validates before it is retired.
+    wall_seconds: per-program wall-clock budget.
+    cpu_seconds: per-program CPU-time budget.
     start_seconds: how long a worker may take to boot (torch import + warm-up).
     workdir_parent: folder for the workers' empty working directories (default: the system
-    temporary folder). deployment_batch: the particle batch B rewards are called with (the
-    steering batch size; Table 2: 20); the parent replays every accepted stage at it and
-    rejects one whose reward+gradient call takes more than max_reward_ms.
+    temporary folder).
+    deployment_batch: the particle batch B rewards are called with (the steering batch size;
+    Table 2: 20); the parent replays every accepted stage at it before accepting.
+    max_reward_ms: the longest one reward+gradient call at deployment_batch may take in the
+    parent; a slower stage is a resource rejection.
     """
 
     pool_size: int = 1
