@@ -20,7 +20,9 @@ from rewards.vlm.config import VLMConfig
 from sim.env import EnvConfig
 from vls.config import build_config, load_yaml, to_dict
 from vls.controller import ControllerConfig
-from vls.methods.config import MethodsConfig  # the plug-ins' options; importing vls.methods registers their names
+from vls.methods.config import (
+    MethodsConfig,  # the plug-ins' options; importing vls.methods registers their names
+)
 from vls.steering.config import SteeringConfig
 
 
@@ -81,7 +83,9 @@ class RunConfig:
         reopening reward alone (``vls.steering.grasp_hold``, goal "open") did not open it: a
         frozen policy whose fingers have closed stays in its carrying mode. Off = the chunk's
         own gripper commands.
-    tabletop, perception, vlm, sandbox, steering, controller, video: the parts' own configs.
+    tabletop, perception, vlm, sandbox, steering, controller, video: the parts' own configs
+        (the sandbox costs programs at ``steering.batch_size``, whatever its
+        ``deployment_batch`` says).
     methods: options of the plug-in methods (``vls.methods``: gpc, hybrid, fm-steer, resvla).
     """
 

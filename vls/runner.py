@@ -18,6 +18,7 @@ client with its sandbox workers) are built once per process and reused (``parts_
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import logging
 import statistics
@@ -61,8 +62,10 @@ def parts_for(cfg: RunConfig) -> Parts:
 
         torch.set_num_threads(cfg.threads)
         vlm = make_vlm(cfg.vlm)
-        if cfg.sandbox != SandboxConfig():  # the process-wide pool serves the defaults
-            vlm.pool = WorkerPool(cfg.sandbox)
+        # programs are costed at the batch they will be called with: the run's particle count
+        sandbox = dataclasses.replace(cfg.sandbox, deployment_batch=cfg.steering.batch_size)
+        if sandbox != SandboxConfig():  # the process-wide pool serves the defaults
+            vlm.pool = WorkerPool(sandbox)
         _PARTS[key] = Parts(policy=load_policy(cfg.checkpoint, cfg.device), vlm=vlm, device=cfg.device)
     return _PARTS[key]
 

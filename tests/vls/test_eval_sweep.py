@@ -19,7 +19,7 @@ from vls.evaluation import (
     make_jobs,
     run_suite,
 )
-from vls.evaluation.report import aggregate
+from vls.evaluation.report import aggregate, format_table
 
 P_SUCCESS = {"base": 0.3, "vls": 0.9, "crashy": 0.5}
 
@@ -208,3 +208,27 @@ def test_bundled_suites_load_and_name_registered_methods(path):
     suite = load_suite(path)
     assert set(suite.methods) <= set(METHODS), path.name
     assert {t.task for t in suite.tasks} <= set(TASKS), path.name
+
+
+def test_aggregate_counts_episodes_that_ran_unsteered():
+    jobs = make_jobs(_suite(methods=["base", "vls"], perturbations=["none"], episodes=3))
+    results = {j.key: {**fake_episode(j, None), "steered": j.method == "vls" and j.episode != 1} for j in jobs}
+    rows = {r["method"]: r for r in aggregate(jobs, results)}
+    assert rows["vls"]["unsteered"] == 1 and rows["base"]["unsteered"] == 0
+    assert format_table(list(rows.values())).splitlines()[0].endswith("| errors | unsteered |")
+
+
+def test_an_unreachable_ray_address_fails_fast_with_the_address():
+    import socket
+    import time
+
+    from vls.evaluation.backends import check_reachable
+
+    with socket.socket() as s:  # a port that was free a moment ago: nothing listens there
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    t0 = time.perf_counter()
+    with pytest.raises(ConnectionError, match=f"127.0.0.1:{port}"):
+        check_reachable(f"127.0.0.1:{port}", timeout_s=2.0)
+    assert time.perf_counter() - t0 < 3.0
+    check_reachable("auto")  # left to Ray

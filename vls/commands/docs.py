@@ -99,10 +99,7 @@ def config_reference() -> str:
         value = None
         if how == "run":
             try:
-                try:
-                    from vls.run_config import build_run_config
-                except ImportError:
-                    from vls.run_config import build_run_config
+                from vls.run_config import build_run_config
 
                 value = build_run_config(None, [])
             except Exception:  # noqa: BLE001 (the plain defaults are still a reference)

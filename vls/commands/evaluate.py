@@ -74,11 +74,8 @@ def _preflight(suite) -> None:
     episode of it would crash the same way)."""
     from vls.commands.checks import check_batch_size, check_device
     from vls.evaluation import make_jobs
+    from vls.evaluation.run_job import job_config
     from vls.policies import load_policy
-
-    job_config = _job_config()
-    if job_config is None:
-        return
 
     seen: dict[tuple, str] = {}
     for job in make_jobs(suite):
@@ -90,22 +87,6 @@ def _preflight(suite) -> None:
         seen[job.cell] = cfg.checkpoint
     for checkpoint in sorted(set(seen.values())):
         load_policy(checkpoint, "cpu")  # FileNotFoundError / CheckpointError (a ValueError)
-
-
-def _job_config():
-    """``job_config(job) -> RunConfig`` wherever the eval jobs live (they move out of the runner)."""
-    import importlib
-
-    for module in ("vls.evaluation.run_job", "vls.evaluation.jobs", "vls.evaluation.episode",
-                   "vls.evaluation", "vls.runner"):
-        try:
-            fn = getattr(importlib.import_module(module), "job_config", None)
-        except ImportError:
-            fn = None
-        if fn is not None:
-            return fn
-    logger.debug("no job_config found; skipping the preflight")
-    return None
 
 
 def interrupted(args: argparse.Namespace) -> str:

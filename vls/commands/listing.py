@@ -54,22 +54,9 @@ def names(what: str) -> list[str]:
 
 
 def _vlm_backends() -> list[str]:
-    try:
-        from rewards.vlm import BACKENDS  # a registry, where the VLM package has one
+    from rewards.vlm.registry import VLM_BACKENDS
 
-        return sorted(BACKENDS)
-    except ImportError:
-        pass
-    import typing
-
-    try:
-        from rewards.vlm.config import VLMConfig
-    except ImportError:
-        return ["mock", "openai", "replay"]
-
-    hint = typing.get_type_hints(VLMConfig).get("backend")
-    args = typing.get_args(hint)
-    return list(args) if args else ["mock", "openai", "replay"]
+    return sorted(VLM_BACKENDS)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -63,10 +63,7 @@ OWNED = ("episodes", "summary.json", "config.yaml")
 
 
 def resolve_config(args: argparse.Namespace):
-    try:
-        from vls.run_config import build_run_config
-    except ImportError:  # before the run config moved out of the runner
-        from vls.run_config import build_run_config
+    from vls.run_config import build_run_config
 
     flags = []
     for name, key in (("task", "task"), ("instruction", "instruction"), ("method", "method"),

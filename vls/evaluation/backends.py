@@ -124,6 +124,7 @@ class RayBackend:
         if started_here:
             env = {"OMP_NUM_THREADS": "1", "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
             if self.address:
+                check_reachable(self.address)
                 ray.init(address=self.address, runtime_env={"env_vars": env}, log_to_driver=False)
             else:
                 # a local cluster gets this interpreter's import path, so functions defined
@@ -145,6 +146,22 @@ class RayBackend:
         finally:
             if started_here:
                 ray.shutdown()
+
+
+def check_reachable(address: str, timeout_s: float = 5.0) -> None:
+    """Fail fast, with the address in the message, when a ``host:port`` or ``ray://host:port``
+    cluster address does not accept a TCP connection (``ray.init`` would wait for minutes)."""
+    import socket
+
+    hostport = address.removeprefix("ray://")
+    host, sep, port = hostport.rpartition(":")
+    if not sep or not port.isdigit():
+        return  # "auto" and other forms Ray resolves itself
+    try:
+        socket.create_connection((host, int(port)), timeout=timeout_s).close()
+    except OSError as exc:
+        raise ConnectionError(f"cannot reach the Ray cluster at {address} ({exc}); start one with "
+                              f"`ray start --head` or check --address") from None
 
 
 def make_backend(name: str, workers: int | None = None, address: str | None = None):

@@ -23,7 +23,8 @@ def aggregate(jobs: list[EpisodeJob], results: dict[str, dict[str, Any]]) -> lis
 
     ``results`` maps ``job.key`` to the episode record. Crashed episodes count as failures in
     ``n`` and ``success_rate`` (and in ``errors``); ``mean_steps`` and ``chunk_ms_median`` are
-    over the episodes that ran.
+    over the episodes that ran. ``unsteered`` counts the episodes of a steering method that ran
+    unsteered (their reward generation failed); 0 for ``base``.
     """
     rows = []
     for cell, cell_jobs in _cells(jobs).items():
@@ -41,6 +42,8 @@ def aggregate(jobs: list[EpisodeJob], results: dict[str, dict[str, Any]]) -> lis
             "mean_steps": statistics.fmean(r["steps"] for r in ran) if ran else None,
             "chunk_ms_median": statistics.median(ms) if ms else None,
             "errors": n - len(ran),
+            "unsteered": 0 if cell[CELL_FIELDS.index("method")] == "base"
+            else sum(1 for r in ran if r.get("steered") is False),
         })
     return rows
 
@@ -56,13 +59,13 @@ def _num(x: float | None, fmt: str = "{:.1f}") -> str:
 def format_table(rows: list[dict[str, Any]]) -> str:
     """Markdown table of all rows (also readable in a terminal)."""
     head = ["task", "instruction", "perturbation", "method", "policy", "n", "success", "95% CI",
-            "mean steps", "chunk ms", "errors"]
+            "mean steps", "chunk ms", "errors", "unsteered"]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
         lo, hi = r["ci95"]
         cells = [r["task"], r["instruction"], r["perturbation"], r["method"], r["policy"], str(r["n"]),
                  _pct(r["success_rate"]), f"{_pct(lo)}–{_pct(hi)}", _num(r["mean_steps"]),
-                 _num(r["chunk_ms_median"], "{:.0f}"), str(r["errors"])]
+                 _num(r["chunk_ms_median"], "{:.0f}"), str(r["errors"]), str(r.get("unsteered", 0))]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines)
 
