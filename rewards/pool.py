@@ -69,7 +69,8 @@ class SandboxConfig:
     deployment_batch: the particle batch B rewards are called with (the steering batch size;
     Table 2: 20); the parent replays every accepted stage at it before accepting.
     max_reward_ms: the longest one reward+gradient call at deployment_batch may take in the
-    parent; a slower stage is a resource rejection.
+    parent, in CPU time (not wall time, so a busy machine does not change a verdict); a slower
+    stage is a resource rejection.
     """
 
     pool_size: int = 1

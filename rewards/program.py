@@ -333,13 +333,15 @@ def _check_batch(graph: ReplayGraph, keypoints: torch.Tensor, traj: torch.Tensor
 
 def _time_call(graph: ReplayGraph, keypoints: torch.Tensor, traj: torch.Tensor,
                repeats: int = 3) -> float:
-    """Fastest of ``repeats`` reward+gradient calls, in milliseconds (the graph is warm)."""
+    """Fastest of ``repeats`` reward+gradient calls, in CPU milliseconds of this process (the
+    graph is warm). CPU time, not wall time: a program's verdict must not depend on how busy
+    the machine is while it is checked (a replay re-checks the recorded program)."""
     best = float("inf")
     for _ in range(repeats):
         x = traj.clone().requires_grad_(True)
-        start = time.perf_counter()
+        start = time.process_time()
         torch.autograd.grad(graph.per_particle(keypoints, x).sum(), x)
-        best = min(best, 1e3 * (time.perf_counter() - start))
+        best = min(best, 1e3 * (time.process_time() - start))
     return best
 
 
