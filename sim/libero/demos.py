@@ -140,3 +140,33 @@ def run(cfg: LiberoDemoConfig, out: str | Path) -> dict:
         write_libero_demos(out / "demos.hdf5", demos, cfg)
         write_summary(out / "summary.json", summarize(demos, cfg, time.perf_counter() - t0))
     return summarize(demos, cfg, time.perf_counter() - t0)
+
+
+def merge_demo_files(paths: list[str | Path], out: str | Path) -> int:
+    """Concatenate demo files of this layout into ``out`` (demos renumbered in order; the data
+    attrs of the first file, with ``total``, ``n_demos`` and ``tasks`` recomputed). Returns the
+    number of demos."""
+    out = Path(out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    tmp = out.with_name(f".{out.name}.tmp")
+    k, total, tasks = 0, 0, []
+    with h5py.File(tmp, "w") as dst:
+        data = dst.create_group("data")
+        for i, p in enumerate(paths):
+            with h5py.File(p, "r") as src:
+                if i == 0:
+                    data.attrs.update(dict(src["data"].attrs))
+                tasks += json.loads(src["data"].attrs.get("tasks", "[]"))
+                names = sorted(src["data"].keys(), key=lambda s: int(s.split("_")[-1]))
+                for name in names:
+                    src.copy(src["data"][name], data, name=f"demo_{k}")
+                    total += int(src["data"][name].attrs["num_samples"])
+                    k += 1
+        data.attrs["total"] = total
+        data.attrs["n_demos"] = k
+        data.attrs["tasks"] = json.dumps(tasks)
+        env_args = json.loads(data.attrs["env_args"])
+        env_args.setdefault("env_kwargs", {})["tasks"] = tasks
+        data.attrs["env_args"] = json.dumps(env_args)
+    tmp.replace(out)
+    return k

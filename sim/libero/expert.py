@@ -32,18 +32,24 @@ class LiberoExpertConfig:
     """Geometry and gains of the bowl-on-plate script (metres, steps).
 
     rim_radius: horizontal distance from the bowl's centre to where the fingers pinch the wall.
-    grasp_height: EE height above the bowl's origin (its bottom) at the grasp.
+    grasp_height: EE height above the bowl's origin (its bottom) at the grasp; bowl_height: rim
+        above the origin (LIBERO's akita black bowl).
     hover: EE height above the bowl's rim while approaching.
     carry_clearance: bowl bottom height above the plate while carrying (and above any support).
     place_height: bowl bottom height above the plate's origin at release.
-    max_action: bound on each position entry of the action.
+    max_action / max_rot_action: bound on each position / rotation entry of the action.
     tol / place_tol: position tolerance of a phase's target / of the bowl over the plate.
     close_steps / release_steps: steps holding the gripper command.
-    phase_steps: a phase that has not converged by then moves on (or fails, for the grasp).
-    retries: how many times a missed grasp is retried from the approach.
+    phase_steps: a phase that has not converged by then moves on (or fails, for the grasp); so
+        does one whose EE moved less than ``stall_dist`` over ``stall_steps`` steps (blocked).
+    clearance_enough: rim points this far from other objects count as free; among free ones
+        the one nearest the robot's base wins (reach).
+    retries: how many times a missed grasp is retried from the approach (each time at the best
+        rim point not tried yet).
     """
 
     rim_radius: float = 0.048
+    bowl_height: float = 0.053
     grasp_height: float = 0.035
     hover: float = 0.08
     carry_clearance: float = 0.10
@@ -53,9 +59,13 @@ class LiberoExpertConfig:
     place_tol: float = 0.006
     close_steps: int = 12
     release_steps: int = 8
-    phase_steps: int = 80
-    retries: int = 1
+    phase_steps: int = 60
+    retries: int = 2
+    clearance_enough: float = 0.08
+    stall_steps: int = 5
+    stall_dist: float = 0.002
     rot_gain: float = 1.0
+    max_rot_action: float = 1.0
 
     def __post_init__(self) -> None:
         for name in ("rim_radius", "grasp_height", "hover", "carry_clearance", "tol", "place_tol"):
@@ -86,6 +96,10 @@ class LiberoExpert:
         self.failed: str | None = None
         self.retries_left = self.cfg.retries
         self.home_quat = w.ee_quat()
+        self.base_xy = self._robot_base_xy()
+        self.history: list[np.ndarray] = []
+        self.tried: set[tuple[float, float]] = set()
+        self.rechosen = False
         self.yaw, self.axis = self._choose_grasp()
         self.bowl_z0 = float(w.object_position(self.bowl)[2])
 
@@ -97,6 +111,20 @@ class LiberoExpert:
     def in_transit(self) -> bool:
         """Free-space phases (where recording noise would not spoil the demo)."""
         return self.phase in ("approach", "carry", "retreat")
+
+    def _robot_base_xy(self) -> np.ndarray:
+        import mujoco
+
+        w = self.world
+        b = mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, "robot0_base")
+        return w.data.xpos[b][:2].copy() if b >= 0 else np.array([-0.66, 0.0])
+
+    def _stalled(self) -> bool:
+        """The EE moved less than ``stall_dist`` over the last ``stall_steps`` steps."""
+        n = self.cfg.stall_steps
+        if self.phase_step < n + 3 or len(self.history) <= n:
+            return False
+        return float(np.linalg.norm(self.history[-1] - self.history[-1 - n])) < self.cfg.stall_dist
 
     def _finger_axis_home(self) -> np.ndarray:
         """Unit xy direction the fingers close along at the home orientation (world frame)."""
@@ -135,11 +163,16 @@ class LiberoExpert:
     def _choose_grasp(self) -> tuple[float, np.ndarray]:
         """(yaw [rad] about world z from the home orientation, finger axis (2,) pointing from the
         bowl's centre to the rim point): the rim point whose outer finger is least obstructed
-        (drawer walls, cabinet sides), ties broken by the distance to other objects."""
+        (drawer walls, cabinet sides), then the highest (a tilted bowl), then the one with room
+        around it (other movable objects), then the nearest to the robot's base."""
         w, cfg = self.world, self.cfg
-        c = w.object_position(self.bowl)
+        lo, hi = w.object_extent(self.bowl)
+        c = np.r_[(lo[:2] + hi[:2]) / 2, hi[2] - cfg.bowl_height]
         f0 = self._finger_axis_home()
-        others = [w.object_position(n)[:2] for n in w.objects if n != self.bowl]
+        # movable neighbours only, and not what the bowl rests on
+        others = [w.object_position(n)[:2] for n in w.objects
+                  if n != self.bowl and n not in w.fixtures
+                  and np.linalg.norm(w.object_position(n)[:2] - c[:2]) > 0.03]
         best = None
         for yaw in (0.0, np.pi / 2):
             cy, sy = np.cos(yaw), np.sin(yaw)
@@ -149,14 +182,26 @@ class LiberoExpert:
                 p = c + np.r_[cfg.rim_radius * axis, cfg.grasp_height]
                 blocked = max(self._obstruction(p, axis), -0.02)
                 clearance = min((float(np.linalg.norm(p[:2] - o)) for o in others), default=1.0)
-                key = (round(blocked, 2), -min(clearance, 0.15), yaw)
+                reach = float(np.linalg.norm(p[:2] - self.base_xy))
+                # a tilted bowl: its highest rim point (the wall there is the one to pinch)
+                key = (round(blocked, 2), -round(float(p[2]), 2),
+                       -round(min(clearance, cfg.clearance_enough), 2), reach)
+                if (yaw, s) in self.tried:
+                    key = (1.0,) + key                 # a missed grasp: try the others first
                 if best is None or key < best[0]:
-                    best = (key, yaw, axis)
+                    best = (key, yaw, axis, s)
+        self.tried.add((best[1], best[3]))
+        self.choice = (best[1], best[3])
         return float(best[1]), best[2]
 
     def _grasp_point(self) -> np.ndarray:
-        c = self.world.object_position(self.bowl)
-        return c + np.r_[self.cfg.rim_radius * self.axis, self.cfg.grasp_height]
+        """Where the EE pinches the rim: on the rim circle along ``axis`` around the centre of
+        the bowl's bounding box, ``bowl_height - grasp_height`` below its top (follows a tilted
+        or displaced bowl)."""
+        w, cfg = self.world, self.cfg
+        lo, hi = w.object_extent(self.bowl)
+        rim = np.r_[(lo[:2] + hi[:2]) / 2, hi[2]]
+        return rim + np.r_[cfg.rim_radius * self.axis, cfg.grasp_height - cfg.bowl_height]
 
     def _set_phase(self, phase: str) -> None:
         logger.debug("expert phase %s -> %s", self.phase, phase)
@@ -169,7 +214,7 @@ class LiberoExpert:
         cur = Rotation.from_quat(self.world.ee_quat())
         target = Rotation.from_rotvec([0.0, 0.0, self.yaw]) * Rotation.from_quat(self.home_quat)
         err = (target * cur.inv()).as_rotvec()
-        return np.clip(self.cfg.rot_gain * err / OSC_ROT_STEP, -0.3, 0.3)
+        return np.clip(self.cfg.rot_gain * err / OSC_ROT_STEP, -self.cfg.max_rot_action, self.cfg.max_rot_action)
 
     def _move(self, target: np.ndarray, gripper: float) -> np.ndarray:
         err = target - self.world.ee_position()
@@ -190,10 +235,10 @@ class LiberoExpert:
         ee = w.ee_position()
         if self.phase == "approach":
             g = self._grasp_point()
-            hover_z = max(g[2] - cfg.grasp_height + 0.053 + cfg.hover, ee[2] if self.phase_step < 3 else 0)
+            hover_z = g[2] + cfg.bowl_height - cfg.grasp_height + cfg.hover
             return self._move(np.array([g[0], g[1], hover_z]), -1.0)
         if self.phase == "descend":
-            return self._move(self._grasp_point(), -1.0)
+            return self._move(self.grasp_target, -1.0)
         if self.phase == "close":
             return self._move(self.grasp_ee, 1.0)
         if self.phase == "lift":
@@ -218,14 +263,25 @@ class LiberoExpert:
         w, cfg = self.world, self.cfg
         self.phase_step += 1
         ee = w.ee_position()
-        timeout = self.phase_step >= cfg.phase_steps
+        self.history = (self.history + [ee])[-(cfg.stall_steps + 1):]
+        timeout = self.phase_step >= cfg.phase_steps or self._stalled()
         if self.phase == "approach":
             g = self._grasp_point()
-            aligned = np.abs(self._rotation_action()).max() < 0.08
+            aligned = np.abs(self._rotation_action()).max() < 0.1
             if (np.linalg.norm(ee[:2] - g[:2]) < cfg.tol * 1.5 and aligned) or timeout:
+                if not self.rechosen:
+                    # choose again over the bowl: it may have slid or tipped since the reset
+                    self.rechosen = True
+                    previous = self.choice
+                    self.tried.discard(previous)
+                    self.yaw, self.axis = self._choose_grasp()
+                    if self.choice != previous:
+                        self.phase_step = 0
+                        return
+                self.grasp_target = g          # fixed: the hand must not chase a pushed bowl
                 self._set_phase("descend")
         elif self.phase == "descend":
-            if np.linalg.norm(ee - self._grasp_point()) < cfg.tol or timeout:
+            if np.linalg.norm(ee - self.grasp_target) < cfg.tol or timeout:
                 self.grasp_ee = ee.copy()
                 self.grasp_bowl_z = float(w.object_position(self.bowl)[2])
                 self._set_phase("close")
@@ -234,12 +290,16 @@ class LiberoExpert:
                 plate_z = float(w.object_position(self.plate)[2])
                 bowl = w.object_position(self.bowl)
                 # carry high enough that the bowl's bottom clears the plate and its own support
-                self.carry_z = ee[2] + max(plate_z + cfg.carry_clearance, bowl[2] + 0.06) - bowl[2]
+                self.carry_z = ee[2] + max(plate_z + cfg.carry_clearance, bowl[2] + 0.08) - bowl[2]
+                self.lift_start = (ee[2], float(w.object_extent(self.bowl)[1][2]))
                 self._set_phase("lift")
         elif self.phase == "lift":
-            lifted = w.object_position(self.bowl)[2] - self.bowl_z0
-            if abs(ee[2] - self.carry_z) < 0.02 or timeout:
-                if lifted < 0.03:
+            # the bowl's top (the gripped rim) follows the hand; its origin may lag while the
+            # bowl pivots about its far edge, so the origin is no test of the grasp
+            lifted = float(w.object_extent(self.bowl)[1][2]) - self.lift_start[1]
+            rise = ee[2] - self.lift_start[0]
+            if abs(ee[2] - self.carry_z) < 0.01 or timeout:
+                if lifted < 0.5 * rise or lifted < 0.02:
                     self._missed("the bowl did not come up with the gripper")
                 else:
                     self.hold = (ee - w.object_position(self.bowl))[:2]
@@ -266,6 +326,7 @@ class LiberoExpert:
         if self.retries_left > 0:
             self.retries_left -= 1
             self.yaw, self.axis = self._choose_grasp()
+            self.rechosen = True
             self.bowl_z0 = float(self.world.object_position(self.bowl)[2])
             logger.debug("expert retry: %s", why)
             self._set_phase("approach")

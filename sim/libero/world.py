@@ -305,6 +305,11 @@ class LiberoWorld:
         return {o.name: o.body for o in self._objects}
 
     @property
+    def fixtures(self) -> tuple[str, ...]:
+        """Names of the scene's fixtures (cabinet, stove: not movable)."""
+        return tuple(o.name for o in self._objects if o.fixture)
+
+    @property
     def libero_names(self) -> dict[str, str]:
         """{readable name: LIBERO object id}."""
         return {o.name: o.libero_name for o in self._objects}
@@ -318,6 +323,29 @@ class LiberoWorld:
         if name not in self._by_name:
             raise ValueError(f"no object {name!r} in {self.task_name}; objects: {sorted(self._by_name)}")
         return self.data.xpos[self._by_name[name].body_id].copy()
+
+    def object_rotation(self, name: str) -> np.ndarray:
+        """Orientation (3, 3) of object ``name``'s body in the world."""
+        self.object_position(name)
+        return self.data.xmat[self._by_name[name].body_id].reshape(3, 3).copy()
+
+    def object_extent(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """World-frame bounding box ``(lo (3,), hi (3,))`` of object ``name``'s visual meshes
+        at its current pose (follows tilt, whatever the body origin's convention)."""
+        self.object_position(name)
+        m, d = self.model, self.data
+        pts = []
+        for g, owner in self._geom_to_object.items():
+            if owner != name or m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH or m.geom_group[g] != 1:
+                continue
+            mid = m.geom_dataid[g]
+            v = m.mesh_vert[m.mesh_vertadr[mid]: m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
+            pts.append(v @ d.geom_xmat[g].reshape(3, 3).T + d.geom_xpos[g])
+        if not pts:
+            p = self.object_position(name)
+            return p.copy(), p.copy()
+        P = np.concatenate(pts)
+        return P.min(0), P.max(0)
 
     def object_kind(self, name: str) -> int:
         return self._by_name[name].kind

@@ -188,3 +188,23 @@ def test_expert_places_the_goal_bowl(world):
             break
     assert ex.failed is None and world.success()
     assert world.outcome() == {"grasped": world.task.targets["bowl"], "placed_on": "plate"}
+
+
+@pytest.mark.slow
+def test_expert_demo_writes_the_project_layout(world, tmp_path):
+    from sim.demos import load_demos, record_demo
+    from sim.libero.demos import LiberoDemoConfig, merge_demo_files, write_libero_demos
+    from sim.libero.expert import LiberoExpert
+
+    d = record_demo(world, LiberoExpert(world), 2, "goal")
+    d.task, d.init_state = "libero_spatial/0", world.init_index
+    assert d.success
+    cfg = LiberoDemoConfig(tasks=["libero_spatial/0"], episodes=1, seed=2)
+    assert write_libero_demos(tmp_path / "a.hdf5", [d], cfg) == 1
+    assert merge_demo_files([tmp_path / "a.hdf5", tmp_path / "a.hdf5"], tmp_path / "m.hdf5") == 2
+    meta, demos = load_demos(tmp_path / "m.hdf5")
+    assert meta["env_args"]["type"] == "libero" and meta["n_demos"] == 2
+    g = demos[1]
+    assert g["attrs"]["task"] == "libero_spatial/0" and g["attrs"]["init_state"] == 2
+    assert g["actions"].shape[1] == 7 and g["obs"]["objects"].shape[1:] == (8, 4)
+    world.reset(0)
