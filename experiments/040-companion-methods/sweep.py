@@ -21,6 +21,7 @@ import numpy as np
 
 TRACE = ("hybrid_ensembled", "hybrid_confidence", "fm_proposed", "fm_q_best", "resvla_anchor_rms",
          "guidance_norm")
+MAX = ("hybrid_confidence",)
 
 
 def main() -> int:
@@ -62,7 +63,8 @@ def main() -> int:
                "valid": sum(bool(x.get("touched") or x.get("placed_on")) for x in o),
                "mean_steps": statistics.mean(e["steps"] for e in eps),
                "chunk_ms_median": statistics.median(e["chunk_ms_median"] for e in eps if e["chunk_ms_median"]),
-               **{k: round(statistics.mean(v), 4) for k, v in traces.items() if v}}
+               **{k: round(statistics.mean(v), 4) for k, v in traces.items() if v},
+               **{f"{k}_max": round(max(traces[k]), 4) for k in MAX if traces[k]}}
         rows.append(row)
         print(json.dumps(row), flush=True)
     out.mkdir(parents=True, exist_ok=True)
