@@ -9,8 +9,9 @@ per object: top centre, top front edge, front face centre; the centres as estima
 A plan is judged by what its accepted program rewards, so code and specs are scored alike:
 ``stage_target`` evaluates a stage on constant trajectories held at points on and above every
 object (its keypoints, centre, top, 3 and 10 cm above the top, in and above it) and names the
-object of the best one. Correct: the first stage's target is ``object`` and, when given, the
-last stage's is ``destination``. Directions (push, pull) and heights are not judged.
+object of the best one. Correct: the first stage's target is ``object`` and the last stage's is
+``destination`` (``object`` again when there is none: touch, pick, open, push stay on it).
+Directions (push, pull) and heights are not judged.
 First try: correct with the first answer; after repair: correct within ``vlm.max_repairs``.
 """
 
@@ -132,7 +133,9 @@ def judge(expected: dict[str, Any], targets: list[str]) -> bool:
         return False
     if not targets or targets[0] != expected["object"]:
         return False
-    return "destination" not in expected or targets[-1] == expected["destination"]
+    # no destination: the plan must stay on the object (touch, pick and lift, open, push), not
+    # carry it somewhere
+    return targets[-1] == expected.get("destination", expected["object"])
 
 
 def evaluate_item(vlm: Any, scene_name: str, objects: dict, item: dict[str, Any], horizon: int = 16) -> ItemResult:

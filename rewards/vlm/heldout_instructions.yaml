@@ -1,9 +1,9 @@
 # Held-out instruction set for `vls vlm eval`: scenes (objects as boxes; keypoints are generated
 # from them by rewards.vlm.evaluate.scene_request) and instructions with the targets the task
 # would resolve. None of these sentences is in the unit tests. A plan is correct when the
-# accepted program's first stage rewards reaching `object` most, its last stage rewards
-# reaching `destination` most (when given), and a touch has one stage; `refuse: true` items are
-# correct when the backend declines (no program).
+# accepted program's first stage rewards reaching `object` most and its last stage rewards
+# reaching `destination` most (`object` again when no destination is given); `refuse: true`
+# items are correct when the backend declines (no program).
 # Frame: x forward from the robot base at the origin, y left, z up, metres.
 version: 1
 scenes:

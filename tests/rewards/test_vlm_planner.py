@@ -97,5 +97,5 @@ def test_heldout_set_at_plan_level():
             continue
         first, last = first_and_last(spec)
         right += (not item.get("refuse") and first == item["object"]
-                  and item.get("destination", last) == last)
+                  and item.get("destination", item["object"]) == last)
     assert right / len(data["items"]) >= 0.95
