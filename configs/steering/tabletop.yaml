@@ -42,10 +42,19 @@
 #   object and the stage's normalized reward is below controller.release_progress (0.8), a chunk
 #   that opens the gripper fully costs as much as a 22 cm miss, so the steered place policy
 #   does not drop the cube on the way to the plate.
+# - mcmc_window [0.8, 1.0] (the paper: every step): the M = 4 MCMC updates of the diffusion
+#   policies only on the last two of the 10 steps, 16 network passes per chunk instead of 40
+#   (2.3-2.6x the unsteered chunk instead of 5.7x). Paired by seed on seeds 1000-1009
+#   (experiments/030-latency): place_cube position 8 / 10 against 8 / 10 with M = 4 on every
+#   step, place_cube none 10 / 10 against 10 / 10, touch_cube position 9 / 10 against 10 / 10;
+#   M = 4 on the first 20% instead placed 0 / 4, on the first step 2 / 4, M = 2 everywhere 2 / 4
+#   (the default 3 / 4). Small samples; distractor / swap not re-measured. The flow policies run
+#   M = 1, which a window does not change (identical chunks). `vls-mcmc-all` is the old schedule.
 steering:
   batch_size: 20          # sample batch size B (Table 2)
   num_steps: 10           # DDIM steps (Table 2: 100; 10 keeps a chunk ~0.5 s on one CPU core)
   mcmc_steps: null        # MCMC refinement: null = the paper's 4 (diffusion) / 1 (flow)
+  mcmc_window: [0.8, 1.0] # ... on the last 20% of the denoising steps only (see below)
   lambda_max: 10000.0     # max guidance scale, for rewards in m^2 (Table 2: 100)
   guidance_clip: 1.0      # RMS bound of the guidance correction per element (epsilon units)
   score_on: x0_direct     # reward on the clean estimate, network output held constant

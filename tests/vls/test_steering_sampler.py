@@ -355,3 +355,11 @@ def test_default_windows_are_the_unscheduled_sampler_bit_for_bit():
     a = run(pol, cfg, seed=4)
     b = run(pol, replace(cfg, mcmc_schedule=[2] * 5), seed=4)
     assert torch.equal(a.particles, b.particles) and a.best_index == b.best_index
+
+
+def test_an_mcmc_window_changes_nothing_for_a_policy_without_mcmc():
+    """The flow default is M = 1, so the tabletop preset's MCMC window leaves its chunks as they were."""
+    pol = toy("flow")
+    cfg = SteeringConfig(batch_size=6, num_steps=5)
+    a, b = run(pol, cfg, seed=2), run(pol, replace(cfg, mcmc_window=[0.8, 1.0]), seed=2)
+    assert torch.equal(a.particles, b.particles)

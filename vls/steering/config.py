@@ -30,7 +30,7 @@ class SteeringConfig:
     """Options of ``vls.steering.steer``. The defaults are generic; the project's world runs the
     ``tabletop`` preset (``configs/steering/tabletop.yaml``: λ_max 1e4 with guidance_clip 1,
     score_on x0_direct, fk_tau 0.003, clip_x0 / clip_output 2.0 with clip_gripper 1.0, Schmitt
-    0.95 / 0.85).
+    0.95 / 0.85, mcmc_window [0.8, 1]: MCMC on the last 20% of the steps, experiments/030-latency).
 
     batch_size: B particles denoised together (Table 2: 20, real world 10).
     num_steps: denoising steps per chunk (DDIM steps for diffusion, Euler steps for flow).
