@@ -100,6 +100,7 @@ class LiberoExpert:
         self.history: list[np.ndarray] = []
         self.tried: set[tuple[float, float]] = set()
         self.rechosen = False
+        self.f0 = self._finger_axis_home()      # at the home orientation, before any yaw
         self.yaw, self.axis = self._choose_grasp()
         self.bowl_z0 = float(w.object_position(self.bowl)[2])
 
@@ -127,7 +128,8 @@ class LiberoExpert:
         return float(np.linalg.norm(self.history[-1] - self.history[-1 - n])) < self.cfg.stall_dist
 
     def _finger_axis_home(self) -> np.ndarray:
-        """Unit xy direction the fingers close along at the home orientation (world frame)."""
+        """Unit xy direction the fingers close along now (world frame); read once at reset, when
+        the hand is at its home orientation (after a yaw it is the yawed axis)."""
         import mujoco
 
         w = self.world
@@ -168,7 +170,7 @@ class LiberoExpert:
         w, cfg = self.world, self.cfg
         lo, hi = w.object_extent(self.bowl)
         c = np.r_[(lo[:2] + hi[:2]) / 2, hi[2] - cfg.bowl_height]
-        f0 = self._finger_axis_home()
+        f0 = self.f0
         # movable neighbours only, and not what the bowl rests on
         others = [w.object_position(n)[:2] for n in w.objects
                   if n != self.bowl and n not in w.fixtures
