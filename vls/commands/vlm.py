@@ -207,7 +207,7 @@ def _check(args) -> int:
     from rewards.vlm import RewardRequest, VLMConfigError, VLMError, make_vlm
     from rewards.vlm.client import Query
     from rewards.vlm.schema import Message
-    from rewards.vlm.spec import SCHEMA, SpecInvalid, compile_spec, extract_spec
+    from rewards.vlm.spec import SpecInvalid, compile_spec, extract_spec, scene_schema
 
     cfg = vlm_config(args, backend="openai", base_url=args.base_url)
     results: list[tuple[bool, str]] = []
@@ -252,7 +252,7 @@ def _check(args) -> int:
     start = time.perf_counter()
     try:
         reply = vlm._timed_complete(Query("reward", [Message("user", render_spec_prompt(req, with_image=False))],
-                                          req, "check-spec", ("reward_spec", SCHEMA)))
+                                          req, "check-spec", ("reward_spec", scene_schema(req))))
         spec = extract_spec(reply)
         compile_spec(spec, req)
         results.append((True, f"reward spec ({cfg.response_format}) valid in {time.perf_counter() - start:.1f} s"))
