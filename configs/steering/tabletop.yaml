@@ -46,7 +46,8 @@
 #   policies only on the last two of the 10 steps, 16 network passes per chunk instead of 40
 #   (2.3-2.6x the unsteered chunk instead of 5.7x). Paired by seed on seeds 1000-1009
 #   (experiments/030-latency): place_cube position 8 / 10 against 8 / 10 with M = 4 on every
-#   step, place_cube none 10 / 10 against 10 / 10, touch_cube position 9 / 10 against 10 / 10;
+#   step, place_cube none 10 / 10 against 10 / 10, touch_cube position 9 / 10 against 10 / 10,
+#   touch_cube none 10 / 10 against 10 / 10 (touches take ~25% more control steps);
 #   M = 4 on the first 20% instead placed 0 / 4, on the first step 2 / 4, M = 2 everywhere 2 / 4
 #   (the default 3 / 4). Small samples; distractor / swap not re-measured. The flow policies run
 #   M = 1, which a window does not change (identical chunks). `vls-mcmc-all` is the old schedule.
