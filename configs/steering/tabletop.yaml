@@ -47,9 +47,10 @@
 #   (2.3-2.6x the unsteered chunk instead of 5.7x). Paired by seed on seeds 1000-1009
 #   (experiments/030-latency): place_cube position 8 / 10 against 8 / 10 with M = 4 on every
 #   step, place_cube none 10 / 10 against 10 / 10, touch_cube position 9 / 10 against 10 / 10,
-#   touch_cube none 10 / 10 against 10 / 10 (touches take ~25% more control steps);
+#   touch_cube none 10 / 10 against 10 / 10 (touches take ~25% more control steps), place_cube
+#   distractor 6 / 10 against 6 / 10: 43 against 44 of 50;
 #   M = 4 on the first 20% instead placed 0 / 4, on the first step 2 / 4, M = 2 everywhere 2 / 4
-#   (the default 3 / 4). Small samples; distractor / swap not re-measured. The flow policies run
+#   (the default 3 / 4). Small samples; swap not re-measured. The flow policies run
 #   M = 1, which a window does not change (identical chunks). `vls-mcmc-all` is the old schedule.
 steering:
   batch_size: 20          # sample batch size B (Table 2)

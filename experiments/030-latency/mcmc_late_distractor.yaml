@@ -1,5 +1,5 @@
 # vls-mcmc-late against vls-mcmc-all (the schedule of before) on place_cube under `distractor`,
-# paired by seed; 5 seeds (the time left on the shared CPU).
+# paired by seed; run with 5 episodes, then --episodes 10 (the first 5 reused).
 #   vls eval --suite experiments/030-latency/mcmc_late_distractor.yaml --workers 1 \
 #       --out outputs/030-confirm-distractor
 name: mcmc-late-distractor
