@@ -1,11 +1,13 @@
 # issue 30: the companion methods beside base and vls on touch_cube (diffusion policy, defaults),
-# 10 episodes per cell on seeds 1000+ (disjoint from the demos: 0-499 and the heads' 0-199).
+# 10 episodes per cell on seeds 1000+ (disjoint from the demos: seeds 0-499, the heads' 0-199).
 #   vls eval --suite experiments/040-companion-methods/touch.yaml --workers 2 --out outputs/methods_eval/touch
 name: companion_touch
 tasks:
   - {task: touch_cube, instructions: ["touch the red cube"]}
 perturbations: [none]
-methods: [base, vls, gpc, gpc-vls, hybrid, hybrid-vls, fm-steer, vls-fm-select, resvla, resvla-vls]
+# hybrid-vls is not run: the AR head's confidence never reached 0.9 on these scenes (README), so at
+# θ = 0.96 it would repeat the vls row chunk for chunk
+methods: [base, vls, gpc, gpc-vls, hybrid, fm-steer, vls-fm-select, resvla, resvla-vls]
 policies: [diffusion]
 episodes: 10
 seed: 1000
