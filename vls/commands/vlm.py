@@ -7,7 +7,6 @@ import dataclasses
 import json
 import logging
 import os
-import subprocess
 import sys
 import threading
 import time
@@ -157,14 +156,10 @@ def _serve(args) -> int:
     print(f"serving {model} on http://127.0.0.1:{args.port}/v1 (model name 'gemma'); use "
           f"--set vlm.base_url=http://127.0.0.1:{args.port}/v1 --set vlm.model=gemma "
           "--set vlm.response_format=json_object --set vlm.send_images=false; Ctrl-C stops")
-    proc = subprocess.Popen(cmd)
-    try:
-        return proc.wait()
-    except KeyboardInterrupt:
-        proc.terminate()
-        proc.wait(timeout=10)
-        print("stopped")
-        return 130
+    sys.stdout.flush()
+    # become the server (no child left behind when this process is terminated)
+    os.execv(cmd[0], cmd)
+    return 0  # not reached
 
 
 def fixed_reply_server(reply: str, port: int = 0) -> ThreadingHTTPServer:
