@@ -38,6 +38,10 @@ def test_round_trip_gives_identical_outputs(saved):
     assert q.kind == p.kind and q.cfg == p.cfg
     for k, v in p.state_dict().items():
         assert torch.equal(v, q.state_dict()[k]), k
+    # compared frozen to frozen: with parameters that require grad, CPU convolutions may take
+    # another kernel even under no_grad (seen here: outputs 7e-5 apart), and a deployed policy is
+    # always the loaded, frozen one
+    p.requires_grad_(False)
     a = p.sample(obs(), 3, generator=torch.Generator().manual_seed(1))
     b = q.sample(obs(), 3, generator=torch.Generator().manual_seed(1))
     assert torch.equal(a, b)
