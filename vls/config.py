@@ -124,13 +124,19 @@ def apply_overrides(data: dict, overrides: list[str]) -> dict:
     return out
 
 
-def read_text_file(path: str | Path, what: str = "file") -> str:
-    """The text of a user-given file, or a one-line error: missing, a folder, unreadable, binary."""
+def file_path(path: str | Path, what: str = "file") -> Path:
+    """``path`` as a Path when it names something that is not a folder; else a one-line error."""
     path = Path(path)
     if not path.exists():
         raise FileNotFoundError(f"{what} {path} does not exist")
     if path.is_dir():
         raise ValueError(f"{what} {path} is a folder, not a file")
+    return path
+
+
+def read_text_file(path: str | Path, what: str = "file") -> str:
+    """The text of a user-given file, or a one-line error: missing, a folder, unreadable, binary."""
+    path = file_path(path, what)
     try:
         raw = path.read_bytes()
     except OSError as exc:

@@ -26,11 +26,9 @@ def input_file(path: str | Path, what: str = "file") -> Path:
 
 def existing_file(path: str | Path, what: str = "file") -> Path:
     """``path`` if it names a readable file (binary allowed: HDF5, safetensors)."""
-    path = Path(path)
-    if not path.exists():
-        raise FileNotFoundError(f"{what} {path} does not exist")
-    if path.is_dir():
-        raise ValueError(f"{what} {path} is a folder, not a file")
+    from vls.config import file_path
+
+    path = file_path(path, what)
     try:
         with path.open("rb") as f:
             f.read(1)

@@ -187,13 +187,9 @@ def results_page(rows: list[dict], suite_name: str, command: str, commit: str,
     if overrides:
         lines += ["**Not today's defaults**: the suite overrides " +
                   ", ".join(f"`{o}`" for o in overrides) + ".", ""]
-    groups: dict[tuple, list[dict]] = {}
-    for r in rows:
-        groups.setdefault((r["task"], r["instruction"], r["policy"]), []).append(r)
-    for (task, instruction, policy), grp in groups.items():
-        perts = list(dict.fromkeys(r["perturbation"] for r in grp))
-        methods = list(dict.fromkeys(r["method"] for r in grp))
-        by = {(r["method"], r["perturbation"]): r for r in grp}
+    from vls.evaluation.report import pivot_groups
+
+    for task, instruction, policy, grp, perts, methods, by in pivot_groups(rows):
         lines += [f"## {task} — “{instruction}” — {policy} policy", "",
                   "| method | " + " | ".join(perts) + " |", "|---|" + "---|" * len(perts)]
         for m in methods:

@@ -70,16 +70,22 @@ def format_table(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines)
 
 
-def format_pivot(rows: list[dict[str, Any]]) -> str:
-    """Success rate by method (rows) × perturbation (columns), one table per task/instruction/policy."""
-    blocks = []
+def pivot_groups(rows: list[dict[str, Any]]):
+    """Rows grouped per task/instruction/policy: yields ``(task, instruction, policy, rows,
+    perturbations, methods, by)`` with ``by[(method, perturbation)]`` the cell's row."""
     groups: dict[tuple, list[dict]] = {}
     for r in rows:
         groups.setdefault((r["task"], r["instruction"], r["policy"]), []).append(r)
     for (task, instruction, policy), grp in groups.items():
         perts = list(dict.fromkeys(r["perturbation"] for r in grp))
         methods = list(dict.fromkeys(r["method"] for r in grp))
-        by = {(r["method"], r["perturbation"]): r for r in grp}
+        yield task, instruction, policy, grp, perts, methods, {(r["method"], r["perturbation"]): r for r in grp}
+
+
+def format_pivot(rows: list[dict[str, Any]]) -> str:
+    """Success rate by method (rows) × perturbation (columns), one table per task/instruction/policy."""
+    blocks = []
+    for task, instruction, policy, _, perts, methods, by in pivot_groups(rows):
         lines = [f"**{task}** — “{instruction}” — {policy} policy", "",
                  "| method | " + " | ".join(perts) + " |", "|---|" + "---|" * len(perts)]
         for m in methods:
