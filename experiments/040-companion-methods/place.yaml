@@ -5,9 +5,7 @@ name: companion_place
 tasks:
   - {task: place_cube, instructions: ["put the red cube on the green plate"]}
 perturbations: [none]
-# not run for the CPU budget: gpc-vls (two U-Nets per step under VLS: ~6 min per episode at the
-# evening's load), vls-fm-select; hybrid-vls as in touch.yaml
-methods: [base, vls, gpc, hybrid, fm-steer, resvla, resvla-vls]
+methods: [base, vls, gpc, gpc-vls, hybrid, hybrid-vls, fm-steer, vls-fm-select, resvla, resvla-vls]
 policies: [diffusion]
 episodes: 10
 seed: 1000

@@ -5,9 +5,7 @@ name: companion_touch
 tasks:
   - {task: touch_cube, instructions: ["touch the red cube"]}
 perturbations: [none]
-# hybrid-vls is not run: the AR head's confidence never reached 0.9 on these scenes (README), so at
-# θ = 0.96 it would repeat the vls row chunk for chunk
-methods: [base, vls, gpc, gpc-vls, hybrid, fm-steer, vls-fm-select, resvla, resvla-vls]
+methods: [base, vls, gpc, gpc-vls, hybrid, hybrid-vls, fm-steer, vls-fm-select, resvla, resvla-vls]
 policies: [diffusion]
 episodes: 10
 seed: 1000
