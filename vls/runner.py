@@ -105,7 +105,8 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
     with its repairs, plus stage queries), ``stages`` (the stage of each chunk with repeats
     collapsed, 0 = every stage done; empty when unsteered), ``outcome`` (``world.outcome()``),
     ``chunk_ms_median`` (sampling time per chunk, 0.1 ms), ``error`` (None here), and
-    ``steered``, ``chunks``, ``instruction``, ``targets``, ``notes`` (e.g. why it ran unsteered).
+    ``steered``, ``unsteered`` (the method wanted reward programs and got none: it ran
+    unsteered), ``chunks``, ``instruction``, ``targets``, ``notes`` (e.g. why it ran unsteered).
     """
     import torch
 
@@ -186,7 +187,8 @@ def _drive(cfg: RunConfig, seed: int, parts: Parts, world, recorder_cls) -> Epis
         "stages": [s for i, s in enumerate(stages_seen) if i == 0 or s != stages_seen[i - 1]],
         "outcome": outcome,
         "chunk_ms_median": round(statistics.median(chunk_ms), 1) if chunk_ms else None, "error": None,
-        "steered": agent.steered, "chunks": chunk_i, "instruction": instruction,
+        "steered": agent.steered, "unsteered": agent.want_program and agent.program is None,
+        "chunks": chunk_i, "instruction": instruction,
         "targets": dict(world.task.targets), "notes": notes,
     }
     rec.outcome = {**outcome, "success": success, "steps": int(step), "notes": notes,
@@ -281,9 +283,9 @@ def save_episode(result: EpisodeResult, folder: str | Path, *, record: bool = Tr
 
 def summarize(cfg: RunConfig, records: list[dict[str, Any]]) -> dict[str, Any]:
     """summary.json: success rate, counts, per-episode rows and the resolved config. Episodes
-    that ran unsteered under a steering method (reward generation failed) are counted."""
+    whose method wanted reward programs and ran unsteered (reward generation failed) are counted."""
     n = len(records)
-    unsteered = sum(1 for r in records if cfg.method != "base" and not r.get("steered", False))
+    unsteered = sum(1 for r in records if r.get("unsteered"))
     return {"success_rate": sum(r["success"] for r in records) / n if n else 0.0, "n_episodes": n,
             "method": cfg.method, "unsteered": unsteered, "episodes": records, "config": to_dict(cfg)}
 

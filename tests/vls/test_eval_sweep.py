@@ -212,7 +212,7 @@ def test_bundled_suites_load_and_name_registered_methods(path):
 
 def test_aggregate_counts_episodes_that_ran_unsteered():
     jobs = make_jobs(_suite(methods=["base", "vls"], perturbations=["none"], episodes=3))
-    results = {j.key: {**fake_episode(j, None), "steered": j.method == "vls" and j.episode != 1} for j in jobs}
+    results = {j.key: {**fake_episode(j, None), "unsteered": j.method == "vls" and j.episode == 1} for j in jobs}
     rows = {r["method"]: r for r in aggregate(jobs, results)}
     assert rows["vls"]["unsteered"] == 1 and rows["base"]["unsteered"] == 0
     assert format_table(list(rows.values())).splitlines()[0].endswith("| errors | unsteered |")

@@ -23,8 +23,8 @@ def aggregate(jobs: list[EpisodeJob], results: dict[str, dict[str, Any]]) -> lis
 
     ``results`` maps ``job.key`` to the episode record. Crashed episodes count as failures in
     ``n`` and ``success_rate`` (and in ``errors``); ``mean_steps`` and ``chunk_ms_median`` are
-    over the episodes that ran. ``unsteered`` counts the episodes of a steering method that ran
-    unsteered (their reward generation failed); 0 for ``base``.
+    over the episodes that ran. ``unsteered`` counts the episodes whose method wanted reward
+    programs and ran unsteered (their reward generation failed).
     """
     rows = []
     for cell, cell_jobs in _cells(jobs).items():
@@ -42,8 +42,7 @@ def aggregate(jobs: list[EpisodeJob], results: dict[str, dict[str, Any]]) -> lis
             "mean_steps": statistics.fmean(r["steps"] for r in ran) if ran else None,
             "chunk_ms_median": statistics.median(ms) if ms else None,
             "errors": n - len(ran),
-            "unsteered": 0 if cell[CELL_FIELDS.index("method")] == "base"
-            else sum(1 for r in ran if r.get("steered") is False),
+            "unsteered": sum(1 for r in ran if r.get("unsteered")),
         })
     return rows
 

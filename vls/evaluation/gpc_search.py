@@ -1,6 +1,6 @@
 """GPC's test-time weight search (paper 000, Alg. 1) by episodes on tuning seeds.
 
-    python -m vls.methods.search --task touch_cube --perturbation position --method gpc \\
+    python -m vls.evaluation.gpc_search --task touch_cube --perturbation position --method gpc \\
         --grid 0,0.2,0.4,0.6,0.8,1 --episodes 6 --seed 500 --score valid --out outputs/gpc_search
 
 Each weight runs ``--episodes`` episodes (seeds ``--seed``..) of ``--method`` (``gpc`` or
@@ -20,17 +20,12 @@ from pathlib import Path
 from vls.methods.gpc import search_weight
 
 
-def valid(episode: dict) -> bool:
-    """The play data's behavior on some object (touched a cube / placed a cube on a plate)."""
-    o = episode.get("outcome") or {}
-    return bool(o.get("touched") or o.get("placed_on"))
-
-
 def main(argv: list[str] | None = None) -> int:
+    from sim.tasks import get_task
     from vls.run_config import build_run_config
     from vls.runner import run_episodes
 
-    ap = argparse.ArgumentParser(prog="python -m vls.methods.search", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m vls.evaluation.gpc_search", description=__doc__.split("\n")[0])
     ap.add_argument("--task", default="touch_cube")
     ap.add_argument("--perturbation", default="none")
     ap.add_argument("--method", default="gpc", choices=["gpc", "gpc-vls"])
@@ -42,6 +37,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True)
     args = ap.parse_args(argv)
     out = Path(args.out)
+    task = get_task(args.task)
+
+    def valid(episode: dict) -> bool:  # the play data's behavior on some object, as the task judges it
+        return task.behavior_complete(episode.get("outcome") or {})
+
     grid = [float(w) for w in args.grid.split(",")]
     rows: dict[float, dict] = {}
 
