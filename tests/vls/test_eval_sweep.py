@@ -232,3 +232,11 @@ def test_an_unreachable_ray_address_fails_fast_with_the_address():
         check_reachable(f"127.0.0.1:{port}", timeout_s=2.0)
     assert time.perf_counter() - t0 < 3.0
     check_reachable("auto")  # left to Ray
+
+
+def test_a_sweep_records_the_commit_its_results_were_measured_at(tmp_path):
+    from vls.evaluation.provenance import code_commit, measured_commit
+
+    run_suite(_suite(episodes=1), tmp_path, LocalBackend(1), episode_fn=fake_episode, progress=False)
+    assert measured_commit(tmp_path) == code_commit()
+    assert "did not record" in measured_commit(tmp_path / "elsewhere")

@@ -12,7 +12,6 @@ import argparse
 import datetime
 import importlib
 import json
-import subprocess
 from pathlib import Path
 
 HELP = "regenerate docs/configuration.md (from the config dataclasses) or docs/results.md"
@@ -142,19 +141,6 @@ def _describe_required(cls) -> list[dict[str, str]]:
 
 # --- results -----------------------------------------------------------------------------------
 
-def _commit() -> str:
-    """The commit of the code that ran (the checkout holding this package)."""
-    here = Path(__file__).resolve().parents[2]
-    try:
-        sha = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                             timeout=10, check=True, cwd=here).stdout.strip()
-        dirty = subprocess.run(["git", "status", "--porcelain", "-uno"], capture_output=True,
-                               text=True, timeout=10, cwd=here).stdout.strip()
-    except (OSError, subprocess.SubprocessError):
-        return "unknown (not a git checkout)"
-    return f"{sha}{' (with uncommitted changes)' if dirty else ''}"
-
-
 def _pct(x: float) -> str:
     return f"{100 * x:.0f}%"
 
@@ -237,7 +223,10 @@ def write_results_docs(source: str | Path, out: str | Path, *, command: str | No
     name = suite.get("name") or source.name
     command = command or f"vls eval --suite <suite {name}> --out {source} --write-docs {out}"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(results_page(rows, name, command, _commit(), list(suite.get("overrides") or [])))
+    from vls.evaluation.provenance import measured_commit
+
+    commit = measured_commit(source)
+    out.write_text(results_page(rows, name, command, commit, list(suite.get("overrides") or [])))
     written = [out]
     target = out.parent.parent / "README.md"
     if readme and target.exists():
@@ -249,7 +238,7 @@ def write_results_docs(source: str | Path, out: str | Path, *, command: str | No
             import os
 
             link = Path(os.path.relpath(out.resolve(), target.parent.resolve())).as_posix()
-            block = (f"{start}\n{readme_table(rows)}\n\nSuite `{name}`, commit {_commit()}; "
+            block = (f"{start}\n{readme_table(rows)}\n\nSuite `{name}`, commit {commit}; "
                      f"every method and interval in [{link}]({link}).\n{end}")
             target.write_text(head + block + tail)
             written.append(target)

@@ -11,6 +11,7 @@ from typing import Any
 from vls.config import save_config
 from vls.evaluation.episode import EpisodeFn
 from vls.evaluation.jobs import EpisodeJob, make_jobs
+from vls.evaluation.provenance import COMMIT_FILE, code_commit
 from vls.evaluation.report import aggregate, write_cell_summaries, write_results
 from vls.evaluation.store import ResultStore
 from vls.evaluation.suite import SuiteConfig
@@ -54,6 +55,7 @@ def run_suite(
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     save_config(suite, out / "suite.yaml")
+    (out / COMMIT_FILE).write_text(code_commit() + "\n")
     fn = episode_fn or default_episode_fn()
     if fingerprint is None and episode_fn is None:
         fingerprint = default_fingerprint()
