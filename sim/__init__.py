@@ -37,6 +37,10 @@ register_world("tabletop", make_tabletop_world, tasks=lambda: sorted(TASKS),
                perturbations=lambda: sorted(PERTURBATIONS), targets=tabletop_targets,
                action_space=lambda task: ACTION_SPACE)
 
+from sim import libero as _libero  # noqa: E402  (imports no benchmark until a LIBERO task is built)
+
+_libero.register()
+
 __all__ = [
     "ActionSpace", "CameraParams", "EnvConfig", "MAX_OBJECTS", "PERTURBATIONS", "TASKS", "Task",
     "TabletopEnv", "WORLDS", "World", "make_env", "make_world", "register_perturbation",

@@ -92,6 +92,9 @@ class TabletopEnv:
 
     action_space = ACTION_SPACE
     cameras = CAMERAS
+    # the box perception keeps keypoints in: the table in front of the robot (top at z = 0),
+    # keeping the robot's own base out
+    workspace_bounds = [[0.12, 1.1], [-0.8, 0.8], [-0.02, 0.6]]
 
     def __init__(self, config: EnvConfig | None = None, targets: dict[str, str] | str | None = None):
         self.config = config or EnvConfig()

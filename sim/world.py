@@ -95,10 +95,13 @@ class World(Protocol):
     geom_to_object: {geom id: object name} for reading segmentation renders.
     cameras: camera names ``render`` and ``camera`` accept.
     action_space: see ``ActionSpace``.
+    workspace_bounds: ``[[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]]`` world metres, the box
+        perception keeps keypoints in (the table in front of the robot).
     """
 
     task: object
     action_space: ActionSpace
+    workspace_bounds: list[list[float]]
 
     @property
     def objects(self) -> dict[str, str]: ...

@@ -189,7 +189,10 @@ class SteeredAgent:
         self.kp_t = torch.as_tensor(np.asarray(kp.xyz), dtype=torch.float32, device=self.device)
         self.centres = dict(kp.centres)  # each object's latest centre estimate
         self.program, self.stage_names, source, attempts = None, [], None, 0
-        if self.want_program and self.vlm is not None:
+        if self.want_program and not len(kp.xyz):
+            notes.append("perception found no keypoints, episode ran unsteered")
+            logger.warning(notes[-1])
+        elif self.want_program and self.vlm is not None:
             self.vlm.new_transcript()
             try:
                 resp = self.vlm.generate_rewards(RewardRequest(

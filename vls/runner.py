@@ -70,6 +70,26 @@ def parts_for(cfg: RunConfig) -> Parts:
     return _PARTS[key]
 
 
+def world_options(cfg: RunConfig) -> dict[str, Any]:
+    """The factory options of the task's world: ``config=`` the run config's section named
+    after the world (``tabletop``) when it has one, else none."""
+    from sim import world_for
+
+    section = getattr(cfg, world_for(cfg.task).name, None)
+    return {} if section is None else {"config": section}
+
+
+def with_world_workspace(cfg: RunConfig, world) -> RunConfig:
+    """``cfg`` with perception's workspace box set to the world's, unless the user set one (a
+    box other than the default); resolved before the episode is recorded, so replay keeps it."""
+    from perception.pipeline import PerceptionConfig
+
+    if cfg.perception.workspace_bounds != PerceptionConfig().workspace_bounds:
+        return cfg
+    box = [list(map(float, row)) for row in world.workspace_bounds]
+    return dataclasses.replace(cfg, perception=dataclasses.replace(cfg.perception, workspace_bounds=box))
+
+
 def look_at(world, cfg: RunConfig) -> Look:
     """Render the perception cameras of ``world`` now."""
     from perception.pipeline import render_views
@@ -116,7 +136,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
     parts = parts or parts_for(cfg)
     torch.set_num_threads(cfg.threads)
     world = make_world(cfg.task, cfg.perturbation, seed, instruction=cfg.instruction,
-                       targets=cfg.targets or None, config=cfg.tabletop)
+                       targets=cfg.targets or None, **world_options(cfg))
     try:
         return _drive(cfg, seed, parts, world, EpisodeRecorder)
     finally:
@@ -124,6 +144,7 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
 
 
 def _drive(cfg: RunConfig, seed: int, parts: Parts, world, recorder_cls) -> EpisodeResult:
+    cfg = with_world_workspace(cfg, world)
     agent = SteeredAgent(cfg, parts.policy, parts.vlm, world.action_space, device=parts.device)
     instruction = cfg.instruction or world.task.instruction
     max_steps = cfg.max_steps or world.task.horizon

@@ -97,6 +97,9 @@ class LiberoWorld:
     """A LIBERO task at one official init state; see the module docstring."""
 
     action_space = ACTION_SPACE
+    # the box perception keeps keypoints in: the table in front of the robot (top at z ~ 0.9 m),
+    # up to the cabinet's top; the robot's own base stays out
+    workspace_bounds = [[-0.55, 0.35], [-0.5, 0.5], [0.86, 1.5]]
 
     def __init__(self, suite: str, index: int, seed: int = 0, *, instruction: str = "",
                  targets: dict[str, str] | str | None = None, task_name: str | None = None,
