@@ -52,6 +52,9 @@ everything. ``guidance_on = False`` makes the weight 0.
 A *reinforce* on a gripper trigger (a grasp that closed on nothing, an object lost) also asks
 the next chunks to open the gripper (``reopen``) until it is seen open, so the grasp is retried
 (the runner commands the gripper open for those chunks, ``RunConfig.open_on_retry``).
+
+Why one file of ~410 lines: this docstring is the specification of Eq. 8 / Eq. 9 as built (55
+lines), and the controller is one state machine whose parts only make sense together.
 """
 
 from __future__ import annotations

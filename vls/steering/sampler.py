@@ -27,6 +27,9 @@ that step, so FK costs no extra reward evaluation; the stochastic step right aft
 copies diverge. The final clean chunk gets its potential folded into the returned weights.
 Each MCMC inner update re-scores the re-noised chunk (fresh base prediction, ∇R and repulsion),
 as ITPS's stochastic sampling does, rather than reusing one gradient for all M updates.
+
+Why one file of ~410 lines: Algorithm 1 reads top to bottom in ``steer`` on purpose (the
+unrolled loop); its helpers beside it are the steps it names.
 """
 
 from __future__ import annotations
