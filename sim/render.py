@@ -117,22 +117,7 @@ class SceneRenderer:
         r.update_scene(data, camera=camera, scene_option=self._option)
         r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = int(self.shadows)
         r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = int(self.reflections)
-        out: dict[str, np.ndarray] = {}
-        if "rgb" in modalities:
-            out["rgb"] = r.render().copy()
-        if "seg" in modalities:
-            r.enable_segmentation_rendering()
-            raw = r.render()
-            r.disable_segmentation_rendering()
-            out["seg"] = np.where(raw[..., 1] == _OBJ_GEOM, raw[..., 0], -1).astype(np.int32)
-        if "depth" in modalities:
-            r.enable_depth_rendering()
-            depth = r.render().astype(np.float32)
-            r.disable_depth_rendering()
-            far = self.model.vis.map.zfar * self.model.stat.extent
-            depth[depth >= 0.999 * far] = 0.0          # nothing hit: the far plane
-            out["depth"] = depth
-        return out
+        return read_modalities(r, self.model, modalities)
 
 
 def render_raycast(model: mujoco.MjModel, data: mujoco.MjData, cam: CameraParams,
@@ -170,4 +155,26 @@ def render_raycast(model: mujoco.MjModel, data: mujoco.MjData, cam: CameraParams
         color[idx] = model.mat_rgba[mat[has_mat], :3]
         shade = np.where(hit, 0.35 + 0.65 * cos, 0.0)
         out["rgb"] = np.clip(color * shade[:, None] * 255.0, 0, 255).astype(np.uint8).reshape(*shape, 3)
+    return out
+
+
+def read_modalities(r: mujoco.Renderer, model: mujoco.MjModel,
+                    modalities: tuple[str, ...]) -> dict[str, np.ndarray]:
+    """Render the scene already set up in ``r``: {"rgb": (H,W,3) uint8, "seg": (H,W) int32 geom
+    id or -1, "depth": (H,W) float32 z-depth m, 0 where nothing was hit}, the ones asked for."""
+    out: dict[str, np.ndarray] = {}
+    if "rgb" in modalities:
+        out["rgb"] = r.render().copy()
+    if "seg" in modalities:
+        r.enable_segmentation_rendering()
+        raw = r.render()
+        r.disable_segmentation_rendering()
+        out["seg"] = np.where(raw[..., 1] == _OBJ_GEOM, raw[..., 0], -1).astype(np.int32)
+    if "depth" in modalities:
+        r.enable_depth_rendering()
+        depth = r.render().astype(np.float32)
+        r.disable_depth_rendering()
+        far = model.vis.map.zfar * model.stat.extent
+        depth[depth >= 0.999 * far] = 0.0          # nothing hit: the far plane
+        out["depth"] = depth
     return out

@@ -435,22 +435,9 @@ class LiberoWorld:
         r.update_scene(self.data, camera=cam, scene_option=self._option)
         r.scene.flags[mujoco.mjtRndFlag.mjRND_SHADOW] = 0
         r.scene.flags[mujoco.mjtRndFlag.mjRND_REFLECTION] = 0
-        out: dict[str, np.ndarray] = {}
-        if "rgb" in modalities:
-            out["rgb"] = r.render().copy()
-        if "seg" in modalities:
-            r.enable_segmentation_rendering()
-            raw = r.render()
-            r.disable_segmentation_rendering()
-            out["seg"] = np.where(raw[..., 1] == int(mujoco.mjtObj.mjOBJ_GEOM), raw[..., 0], -1).astype(np.int32)
-        if "depth" in modalities:
-            r.enable_depth_rendering()
-            depth = r.render().astype(np.float32)
-            r.disable_depth_rendering()
-            far = self.model.vis.map.zfar * self.model.stat.extent
-            depth[depth >= 0.999 * far] = 0.0
-            out["depth"] = depth
-        return out
+        from sim.render import read_modalities
+
+        return read_modalities(r, self.model, modalities)
 
     def object_masks(self, frame: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
         """{object name: (H, W) bool} from a render's ``seg``."""
