@@ -52,7 +52,9 @@ _PARTS: dict[str, Parts] = {}
 
 def parts_for(cfg: RunConfig) -> Parts:
     """Policy and VLM client for ``cfg``, built once per process and cached."""
-    key = json.dumps([cfg.checkpoint, cfg.device, to_dict(cfg.vlm), to_dict(cfg.sandbox)], sort_keys=True)
+    # the sandbox costs programs at the steering batch, so a run with another batch gets its own pool
+    key = json.dumps([cfg.checkpoint, cfg.device, to_dict(cfg.vlm), to_dict(cfg.sandbox),
+                      cfg.steering.batch_size], sort_keys=True)
     if key not in _PARTS:
         import torch
 
