@@ -35,7 +35,7 @@ from sim.world import (  # noqa: E402
 
 register_world("tabletop", make_tabletop_world, tasks=lambda: sorted(TASKS),
                perturbations=lambda: sorted(PERTURBATIONS), targets=tabletop_targets,
-               action_space=lambda task: ACTION_SPACE)
+               action_space=lambda task: ACTION_SPACE, preset="tabletop")
 
 from sim import libero as _libero  # noqa: E402  (imports no benchmark until a LIBERO task is built)
 

@@ -132,7 +132,8 @@ TargetResolver = Callable[[str, str, "dict[str, str] | None"], "dict[str, str] |
 @dataclass(frozen=True)
 class WorldEntry:
     """A registered world: its name, a factory, the task and perturbation names it serves, and
-    how its tasks read an instruction's targets without building a scene."""
+    how its tasks read an instruction's targets without building a scene, and the steering
+    preset (``configs/steering/<preset>.yaml``) a run in it uses unless told otherwise."""
 
     name: str
     factory: WorldFactory
@@ -140,6 +141,7 @@ class WorldEntry:
     perturbations: Callable[[], list[str]]
     targets: TargetResolver
     action_space: Callable[[str], ActionSpace]
+    preset: str = ""
 
 
 WORLDS: dict[str, WorldEntry] = {}
@@ -147,17 +149,18 @@ WORLDS: dict[str, WorldEntry] = {}
 
 def register_world(name: str, factory: WorldFactory, *, tasks: Callable[[], list[str]],
                    perturbations: Callable[[], list[str]], targets: TargetResolver,
-                   action_space: Callable[[str], ActionSpace]) -> None:
+                   action_space: Callable[[str], ActionSpace], preset: str = "") -> None:
     """Add a world. ``factory(task, perturbation, seed, *, instruction, targets, **options)``
     returns a reset ``World``; ``tasks()`` / ``perturbations()`` list the names it accepts
     (called lazily, so a world whose package is not installed costs nothing until asked);
     ``targets(task, instruction, explicit)`` returns the roles -> objects the episode will be
     judged against (None: the task's defaults), raising ValueError for an instruction the task
     cannot read; ``action_space(task)`` the actions its worlds take (known without a scene, so an
-    offline replay builds the same action adapter)."""
+    offline replay builds the same action adapter); ``preset`` the steering preset tuned for it
+    ("" = the steering dataclass defaults)."""
     if name in WORLDS:
         raise ValueError(f"world {name!r} is registered twice")
-    WORLDS[name] = WorldEntry(name, factory, tasks, perturbations, targets, action_space)
+    WORLDS[name] = WorldEntry(name, factory, tasks, perturbations, targets, action_space, preset)
 
 
 def world_for(task: str) -> WorldEntry:

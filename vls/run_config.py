@@ -56,10 +56,11 @@ class RunConfig:
     method: ``base``, ``vls``, an ablation or a baseline (``vls.steering.methods.METHODS``).
     policy: ``diffusion`` / ``flow`` (the bundled checkpoint ``<kind>_<task>``), a bundled name
         (``diffusion_touch_cube``) or a checkpoint folder.
-    preset: a steering preset (``configs/steering/<name>.yaml``: ``tabletop``, tuned for this
-        task world and the default, or the paper's Table 2 columns ``calvin``, ``libero_pro``,
-        ``real_world``) applied under ``steering`` and ``controller``; "" = the dataclass
-        defaults.
+    preset: a steering preset (``configs/steering/<name>.yaml``) applied under ``steering``
+        and ``controller``: ``world`` (the default) = the one the task's world declares
+        (``tabletop`` for sim/'s own tasks, ``libero`` for LIBERO's), or a name: ``tabletop``,
+        ``libero``, or the paper's Table 2 columns ``calvin``, ``libero_pro``, ``real_world``;
+        "" = the dataclass defaults. The resolved name is what the run records.
     episodes, seed: episode i uses seed ``seed + i`` for its scene and its sampler seeds.
     max_steps: control steps per episode (0 = the task's horizon).
     action_steps: actions executed per chunk (0 = the policy's ``n_action_steps``).
@@ -95,7 +96,7 @@ class RunConfig:
     policy: str = "diffusion"
     perturbation: str = "none"
     targets: dict[str, str] = field(default_factory=dict)
-    preset: str = "tabletop"
+    preset: str = "world"
     episodes: int = 1
     seed: int = 0
     device: str = "cpu"
@@ -156,19 +157,28 @@ def build_run_config(file: str | Path | None = None, overrides: list[str] | None
 
     A steering ``preset`` named in the file or the overrides fills ``steering`` and
     ``controller`` first, under the file's and the overrides' own values; a preset already
-    resolved into ``base`` is not applied again.
+    resolved into ``base`` is not applied again. ``preset: world`` becomes the name the task's
+    world declares (``sim.world_for(task).preset``).
     """
+    from sim import world_for
     from vls.config import parse_override
     from vls.steering.presets import load_preset
 
     data = to_dict(RunConfig()) if base is None else json.loads(json.dumps(base))
     named = data["preset"] if base is None else None  # the default preset, unless recorded
+    task = data["task"]
     if file is not None:
-        named = load_yaml(file).get("preset", named)
+        loaded = load_yaml(file)
+        named, task = loaded.get("preset", named), loaded.get("task", task)
     for text in overrides or []:
         path, value = parse_override(text)
         if path == ["preset"]:
             named = value
+        elif path == ["task"]:
+            task = value
+    if named == "world":
+        named = world_for(str(task)).preset
+        data["preset"] = named
     if named:
         s, c = load_preset(str(named))
         data["steering"], data["controller"] = to_dict(s), to_dict(c)

@@ -106,4 +106,4 @@ def register() -> None:
 
     if "libero" not in WORLDS:
         register_world("libero", factory, tasks=tasks, perturbations=perturbations,
-                       targets=targets, action_space=action_space)
+                       targets=targets, action_space=action_space, preset="libero")

@@ -34,7 +34,7 @@ def test_version(capsys):
     ("tasks", {"touch_cube", "place_cube"}),
     ("methods", {"base", "vls", "vls-no-fk", "best-of-n", "itps"}),
     ("perturbations", {"none", "position", "distractor", "swap", "color"}),
-    ("presets", {"tabletop", "calvin", "libero_pro", "real_world"}),
+    ("presets", {"tabletop", "libero", "calvin", "libero_pro", "real_world"}),
     ("policies", {"diffusion", "flow", "diffusion_touch_cube", "flow_place_cube"}),
     ("backends", {"vlm: mock", "eval: local", "eval: ray"}),
 ])

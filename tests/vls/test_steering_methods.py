@@ -102,3 +102,21 @@ def test_config_round_trip_and_validation():
     assert SteeringConfig().inner_steps(DiffusionSchedule()) == 4
     assert SteeringConfig().inner_steps(FlowSchedule()) == 1
     assert SteeringConfig(mcmc_steps=2).inner_steps(DiffusionSchedule()) == 2
+
+
+def test_a_run_takes_its_worlds_preset_unless_one_is_named(tmp_path):
+    from vls.run_config import build_run_config
+
+    tabletop = build_run_config(None, [])
+    assert tabletop.preset == "tabletop" and tabletop.steering == load_preset("tabletop")[0]
+    libero = build_run_config(None, ["task=libero_spatial/0"])
+    assert libero.preset == "libero" and libero.steering == load_preset("libero")[0]
+    assert libero.steering.precondition == "none"  # EE deltas are task space already
+    named = build_run_config(None, ["task=libero_spatial/0", "preset=libero_pro"])
+    assert named.preset == "libero_pro" and named.steering.num_steps == 50
+    file = tmp_path / "run.yaml"
+    file.write_text("task: libero_spatial/1\n")
+    assert build_run_config(file, []).preset == "libero"
+    # a recorded config keeps its resolved preset and values
+    again = build_run_config(None, [], base=to_dict(named))
+    assert again.preset == "libero_pro" and again.steering == named.steering

@@ -22,8 +22,9 @@ from vls.runner import SUMMARY_KEYS, parts_for, run_episode, save_episode
 
 
 def job_config(job: EpisodeJob) -> RunConfig:
-    """The run config of one ``vls eval`` job: defaults <- job overrides <- the job's cell."""
-    data = to_dict(build_run_config(None, list(job.overrides)))
+    """The run config of one ``vls eval`` job: defaults (the preset of the task's world) <- job
+    overrides <- the job's cell."""
+    data = to_dict(build_run_config(None, [f"task={json.dumps(job.task)}", *job.overrides]))
     data.update(task=job.task, instruction=job.instruction, perturbation=job.perturbation,
                 method=job.method, policy=job.policy, seed=job.seed, episodes=1)
     return from_dict(RunConfig, data)

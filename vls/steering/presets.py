@@ -1,5 +1,6 @@
 """Named presets (``configs/steering/<name>.yaml``): the VLS paper's Table 2 columns, and
-``tabletop``, the project's default for its own task world (tuned there; see the file).
+``tabletop`` and ``libero``, the project's defaults for its own task world and for LIBERO (tuned
+there; see the files).
 
 Each file has a ``steering`` and a ``controller`` section; ``load_preset`` turns them into
 configs, with ``--set``-style overrides (``"steering.batch_size=10"``) applied on top.
@@ -12,7 +13,7 @@ from vls.controller import ControllerConfig
 from vls.resources import config_path
 from vls.steering.config import SteeringConfig
 
-PRESETS = ("tabletop", "calvin", "libero_pro", "real_world")
+PRESETS = ("tabletop", "libero", "calvin", "libero_pro", "real_world")
 
 
 def load_preset(

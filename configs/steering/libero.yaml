@@ -1,0 +1,36 @@
+# The default for LIBERO tasks (sim/libero: OSC end-effector deltas at 20 Hz, the
+# language-free diffusion / flow policies trained on the scripted libero_spatial demos):
+# `vls run --task libero_spatial/N` uses it unless told otherwise (--set preset=libero_pro for
+# the paper's Table 2 LIBERO-PRO column). Tuned on libero_spatial(_swap) tasks 0-4 only
+# (experiments/028-libero); tasks 5-9 are held out. Why each value differs from Table 2:
+# - Rewards are negative squared distances in m^2 between keypoints and the end effector, whose
+#   path is the cumulative sum of the chunk's position deltas (0.0129 m per unit per step), so
+#   as on the tabletop lambda_max is of order 1e4 with the guidance clip bounding the early,
+#   high-noise steps; score_on x0_direct scores the clean estimate without a backward pass
+#   through the network.
+# - precondition none: an EE-delta chunk is already in task space (the tabletop's damped
+#   least-squares step exists to undo the arm's joint-space stiffness).
+# - num_steps 10 (Table 2: 50): a chunk stays under a second on one CPU core.
+# - fk_tau 0.003 m^2 and the Schmitt thresholds 0.95 / 0.85: the tabletop's reasons (rewards in
+#   m^2; a normalized progress of 0.8 is still centimetres from a grasp).
+steering:
+  batch_size: 20          # sample batch size B (Table 2)
+  num_steps: 10           # denoising / sampling steps (Table 2: 50)
+  mcmc_steps: null        # null = the paper's 4 (diffusion) / 1 (flow)
+  mcmc_window: [0.8, 1.0] # ... on the last 20% of the steps only (the tabletop's latency trade)
+  lambda_max: 10000.0     # max guidance scale, for rewards in m^2 (Table 2: 80)
+  guidance_clip: 1.0      # RMS bound of the guidance correction per element (epsilon units)
+  score_on: x0_direct     # reward on the clean estimate, network output held constant
+  precondition: none      # EE deltas are task space already
+  rbf_coef: 20.0          # RBF repulsion coefficient (Table 2)
+  fk_tau: 0.003           # FK temperature, m^2 (the paper: 1)
+  clip_x0: 2.0            # bound on x0 estimates, normalized (data range = 1)
+  clip_output: 2.0        # bound on the returned chunk, normalized units
+  clip_gripper: 1.0       # the gripper channel keeps its command range
+  grasp_hold: 0.05        # keep a held bowl held until the stage's goal, m^2 (0 = off)
+  flow_noise: 1.0         # flow policies: the stochastic sampler, as on the tabletop
+controller:
+  slope: 25.0             # sigmoid adaptive slope (Eq. 8; Table 2)
+  offset: 0.9             # sigmoid adaptive offset (Table 2: 0.8)
+  r_high: 0.95            # upper switching threshold (Eq. 9; Table 2: 0.8)
+  r_low: 0.85             # lower switching threshold (Table 2: 0.6)
