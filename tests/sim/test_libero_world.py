@@ -208,3 +208,26 @@ def test_expert_demo_writes_the_project_layout(world, tmp_path):
     assert g["attrs"]["task"] == "libero_spatial/0" and g["attrs"]["init_state"] == 2
     assert g["actions"].shape[1] == 7 and g["obs"]["objects"].shape[1:] == (8, 4)
     world.reset(0)
+
+
+def test_vls_demos_reads_a_libero_task_or_suite(capsys):
+    _require_libero()
+    from vls.cli import main
+
+    assert main(["demos", "--task", "libero_spatial", "--episodes", "2", "--print-config"]) == 0
+    printed = capsys.readouterr().out
+    assert all(f"- libero_spatial/{i}\n" in printed for i in range(10)) and "targets: goal" in printed
+    assert main(["demos", "--task", "libero_spatial/12", "--print-config"]) == 2
+    assert "libero_spatial/12" in capsys.readouterr().err
+
+
+@pytest.mark.slow
+def test_vls_demos_records_a_libero_task(tmp_path, capsys):
+    _require_libero()
+    from vls.cli import main
+
+    out = tmp_path / "demos"
+    assert main(["demos", "--task", "libero_spatial/1", "--episodes", "1", "--out", str(out)]) == 0
+    summary = __import__("json").loads((out / "summary.json").read_text())
+    assert summary["per_task"]["libero_spatial/1"]["n"] == 1
+    assert "libero_spatial/1" in capsys.readouterr().out and (out / "demos.hdf5").exists()

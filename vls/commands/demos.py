@@ -30,6 +30,12 @@ example:
   nice vls demos --task touch_cube --episodes 500 --seed 0 --out data/touch_cube
   nice vls demos --task place_cube --episodes 400 --seed 20000 --set action_noise=0.01 --set expert.grasp_yaw=nearest --out data/place_cube
   vls demos --task place_cube --perturbation swap --episodes 20 --seed 5 --out outputs/demos
+
+LIBERO: --task names a task (libero_spatial/3) or a whole suite (libero_spatial: its 10 tasks);
+demo i of each task starts from the benchmark's official init state S+i (mod 50), the scripted
+bowl-on-plate expert acts with OSC deltas, and --targets is "goal" (the BDDL goal's bowl, the
+default) or "random" (any bowl of the scene). summary.json has per-task success:
+  vls demos --task libero_spatial --episodes 10 --seed 0 --out data/libero_spatial
 """
 
 
@@ -39,18 +45,50 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--perturbation", default=None,
                         help="none (default), position, distractor, swap or color")
     parser.add_argument("--targets", default=None,
-                        help='"random" (default, play data) or one target name, e.g. "red cube"')
+                        help='"random" (default, play data) or one target name, e.g. "red cube"; '
+                             'LIBERO: "goal" (default) or "random"')
     parser.add_argument("--print-config", action="store_true",
                         help="print the resolved options and exit")
     add_common(parser, out="outputs/demos")
 
 
+def libero_tasks(task: str | None) -> list[str] | None:
+    """The LIBERO tasks ``--task`` names (a task, or every task of a suite); None for others."""
+    from sim.libero import SUITES
+
+    if not task or task.split("/")[0] not in SUITES:
+        return None
+    from sim.libero import tasks
+
+    known = tasks()
+    if "/" in task:
+        if task not in known:
+            suite = task.split("/")[0]
+            raise ValueError(f"unknown task {task!r}; {suite} has "
+                             f"{[t for t in known if t.startswith(suite + '/')]}")
+        return [task]
+    return [t for t in known if t.split("/")[0] == task]
+
+
 def resolve_config(args: argparse.Namespace):
-    """DemoConfig defaults <- --config <- --set <- explicit flags (--task, --episodes ...)."""
-    from sim.demos import DemoConfig
+    """DemoConfig (LiberoDemoConfig for a LIBERO task or suite) defaults <- --config <- --set
+    <- explicit flags (--task, --episodes ...)."""
     from vls.config import build_config
 
     overrides = list(args.overrides)
+    libero = libero_tasks(args.task)
+    if libero is not None:
+        from sim.libero.demos import LiberoDemoConfig
+
+        for key in ("episodes", "perturbation", "targets"):
+            value = getattr(args, key)
+            if value is not None:
+                overrides.append(f"{key}={value}")
+        overrides += [f"seed={args.seed}", f"tasks={libero}"]
+        return build_config(LiberoDemoConfig, args.config, overrides)
+    from sim.demos import DemoConfig
+
+
     for key in ("task", "episodes", "perturbation", "targets"):
         value = getattr(args, key)
         if value is not None:
@@ -79,6 +117,16 @@ def _table(summary: dict, out: Path, elapsed: float) -> str:
     return "\n".join(lines)
 
 
+def _libero_table(summary: dict, out: Path) -> str:
+    rows = [f"{'task':<22}  {'success':>7}  failed init states"]
+    for task, row in summary["per_task"].items():
+        failed = ", ".join(str(f["init_state"]) for f in row["failures"]) or "-"
+        rows.append(f"{task:<22}  {row['success']:>3}/{row['n']:<3}  {failed}")
+    rows.append(f"{'all':<22}  {summary['n_success']:>3}/{summary['n_demos']:<3}  "
+                f"{summary['elapsed_s']:.0f} s; written {out / 'demos.hdf5'}, {out / 'summary.json'}")
+    return "\n".join(rows)
+
+
 def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
@@ -96,6 +144,13 @@ def run(args: argparse.Namespace) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     save_config(cfg, out / "config.yaml")
+    from sim.libero.demos import LiberoDemoConfig
+
+    if isinstance(cfg, LiberoDemoConfig):  # one benchmark env per task, written after each
+        from sim.libero.demos import run as run_libero
+
+        print(_libero_table(run_libero(cfg, out), out))
+        return 0
     demos = []
     t0 = time.perf_counter()
     bar = tqdm(total=cfg.episodes, desc=f"demos {cfg.task}/{cfg.perturbation}", unit="demo",
