@@ -142,6 +142,7 @@ class WorldEntry:
     targets: TargetResolver
     action_space: Callable[[str], ActionSpace]
     preset: str = ""
+    trained_on: Callable[[str], str] = str
 
 
 WORLDS: dict[str, WorldEntry] = {}
@@ -149,7 +150,8 @@ WORLDS: dict[str, WorldEntry] = {}
 
 def register_world(name: str, factory: WorldFactory, *, tasks: Callable[[], list[str]],
                    perturbations: Callable[[], list[str]], targets: TargetResolver,
-                   action_space: Callable[[str], ActionSpace], preset: str = "") -> None:
+                   action_space: Callable[[str], ActionSpace], preset: str = "",
+                   trained_on: Callable[[str], str] = str) -> None:
     """Add a world. ``factory(task, perturbation, seed, *, instruction, targets, **options)``
     returns a reset ``World``; ``tasks()`` / ``perturbations()`` list the names it accepts
     (called lazily, so a world whose package is not installed costs nothing until asked);
@@ -157,10 +159,13 @@ def register_world(name: str, factory: WorldFactory, *, tasks: Callable[[], list
     judged against (None: the task's defaults), raising ValueError for an instruction the task
     cannot read; ``action_space(task)`` the actions its worlds take (known without a scene, so an
     offline replay builds the same action adapter); ``preset`` the steering preset tuned for it
-    ("" = the steering dataclass defaults)."""
+    ("" = the steering dataclass defaults); ``trained_on(task)`` the name of the demo set a
+    bundled policy for ``task`` learned from (``<kind>_<name>`` is its checkpoint; default: the
+    task itself)."""
     if name in WORLDS:
         raise ValueError(f"world {name!r} is registered twice")
-    WORLDS[name] = WorldEntry(name, factory, tasks, perturbations, targets, action_space, preset)
+    WORLDS[name] = WorldEntry(name, factory, tasks, perturbations, targets, action_space, preset,
+                              trained_on)
 
 
 def world_for(task: str) -> WorldEntry:

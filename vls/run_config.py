@@ -147,8 +147,14 @@ class RunConfig:
 
     @property
     def checkpoint(self) -> str:
-        """What ``load_policy`` gets: ``diffusion`` -> ``diffusion_<task>``; anything else as is."""
-        return f"{self.policy}_{self.task}" if self.policy in ("diffusion", "flow") else self.policy
+        """What ``load_policy`` gets: ``diffusion`` -> ``diffusion_<demo set>``, the bundled
+        checkpoint of the task's world (``diffusion_touch_cube``; ``diffusion_libero_spatial``
+        for every libero_spatial task); anything else as is."""
+        if self.policy not in ("diffusion", "flow"):
+            return self.policy
+        from sim import world_for
+
+        return f"{self.policy}_{world_for(self.task).trained_on(self.task)}"
 
 
 def build_run_config(file: str | Path | None = None, overrides: list[str] | None = None,

@@ -100,10 +100,18 @@ def action_space(task: str):
     return ACTION_SPACE
 
 
+def trained_on(task: str) -> str:
+    """The suite whose demos a bundled policy for ``task`` learned from: ``libero_spatial`` for
+    ``libero_spatial/3`` and for its PRO variants (``libero_spatial_swap/3``)."""
+    suite, _ = parse_task(task)
+    return next(s for s in BASE_SUITES + OTHER_SUITES if suite == s or suite.startswith(s + "_"))
+
+
 def register() -> None:
     """Add the ``libero`` world to ``sim.world.WORLDS`` (idempotent)."""
     from sim.world import WORLDS, register_world
 
     if "libero" not in WORLDS:
         register_world("libero", factory, tasks=tasks, perturbations=perturbations,
-                       targets=targets, action_space=action_space, preset="libero")
+                       targets=targets, action_space=action_space, preset="libero",
+                       trained_on=trained_on)

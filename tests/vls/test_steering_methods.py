@@ -104,7 +104,7 @@ def test_config_round_trip_and_validation():
     assert SteeringConfig(mcmc_steps=2).inner_steps(DiffusionSchedule()) == 2
 
 
-def test_a_run_takes_its_worlds_preset_unless_one_is_named(tmp_path):
+def test_a_run_takes_its_worlds_preset_and_policy_unless_named(tmp_path):
     from vls.run_config import build_run_config
 
     tabletop = build_run_config(None, [])
@@ -112,6 +112,11 @@ def test_a_run_takes_its_worlds_preset_unless_one_is_named(tmp_path):
     libero = build_run_config(None, ["task=libero_spatial/0"])
     assert libero.preset == "libero" and libero.steering == load_preset("libero")[0]
     assert libero.steering.precondition == "none"  # EE deltas are task space already
+    # one bundled policy per demo set: the suite's, for its tasks and their PRO variants
+    assert tabletop.checkpoint == "diffusion_touch_cube"
+    assert libero.checkpoint == "diffusion_libero_spatial"
+    swap = build_run_config(None, ["task=libero_spatial_swap/4", "policy=flow"])
+    assert swap.checkpoint == "flow_libero_spatial" and swap.preset == "libero"
     named = build_run_config(None, ["task=libero_spatial/0", "preset=libero_pro"])
     assert named.preset == "libero_pro" and named.steering.num_steps == 50
     file = tmp_path / "run.yaml"
