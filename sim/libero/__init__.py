@@ -27,8 +27,18 @@ INSTALL_HINT = (
 )
 
 
+def _quiet_robosuite() -> None:
+    """robosuite warns three lines on import unless a ``robosuite.macros_private`` module exists
+    (its ``robosuite.macros`` defaults are kept either way): stand in an empty one."""
+    import sys
+    import types
+
+    sys.modules.setdefault("robosuite.macros_private", types.ModuleType("robosuite.macros_private"))
+
+
 def require_libero():
     """Import and return ``libero.libero.benchmark``; ImportError with the install command."""
+    _quiet_robosuite()
     try:
         from libero.libero import benchmark
     except ImportError as err:  # the benchmark, robosuite or one of their deps is missing

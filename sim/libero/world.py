@@ -30,6 +30,8 @@ by ``measure_delta_scale`` (and checked by the tests), not taken from the contro
 
 from __future__ import annotations
 
+import contextlib
+import io
 import logging
 import re
 from dataclasses import dataclass
@@ -108,7 +110,8 @@ class LiberoWorld:
         from libero.libero import benchmark
         from libero.libero.envs import OffScreenRenderEnv
 
-        bench = benchmark.get_benchmark_dict()[suite]()
+        with contextlib.redirect_stdout(io.StringIO()):  # LIBERO prints its task order
+            bench = benchmark.get_benchmark_dict()[suite]()
         if not 0 <= index < bench.n_tasks:
             raise ValueError(f"{suite} has tasks 0..{bench.n_tasks - 1}, got {index}")
         self.suite, self.index, self.perturbation = suite, index, perturbation
