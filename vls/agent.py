@@ -244,7 +244,9 @@ class SteeredAgent:
             def reward_fn(traj):
                 return program.reward(score_stage, kp_t, traj)
             if hold > 0:
-                action_reward = grasp_hold_reward(hold, hold_goal)
+                sp = self.space
+                action_reward = grasp_hold_reward(hold, hold_goal, index=sp.gripper_index,
+                                                  open_cmd=sp.gripper_open, closed_cmd=sp.gripper_closed)
         if self.space.kind == "ee_delta":
             self.adapter.set_origin(np.asarray(obs["ee_pos"], dtype=np.float64))
         gen = torch.Generator(device=self.device).manual_seed(int(seed))

@@ -149,3 +149,17 @@ def test_hold_thresholds_are_checked():
         ControllerConfig(held_opening=0.7)
     with pytest.raises(ValueError, match="release_progress"):
         ControllerConfig(release_progress=1.5)
+
+
+def test_hold_reward_reads_the_action_spaces_gripper_commands():
+    """LIBERO: channel 6 of 7, -1 open / 1 closed; the same costs as the tabletop's 1 / 0."""
+    a = torch.zeros(3, 4, 7)
+    a[0, :, 6] = 1.0          # closed: holding costs nothing
+    a[1, :, 6] = -1.0         # open
+    a[2, :, 6] = 0.0          # half open
+    hold = grasp_hold_reward(0.05, index=6, open_cmd=-1.0, closed_cmd=1.0)(a)
+    assert torch.allclose(hold, torch.tensor([0.0, -0.05, -0.025]))
+    reopen = grasp_hold_reward(0.05, "open", index=6, open_cmd=-1.0, closed_cmd=1.0)(a)
+    assert torch.allclose(reopen, torch.tensor([-0.05, 0.0, -0.025]))
+    with pytest.raises(ValueError, match="distinct"):
+        grasp_hold_reward(0.05, open_cmd=1.0, closed_cmd=1.0)

@@ -13,8 +13,8 @@ every particle,
 
     R_hold(a) = -w · mean_t max(g_t, 0)
 
-to the stage reward, where ``g_t`` is the gripper command of step ``t`` of the chunk (the last
-action channel: 1 open, 0 closed) and ``w = steering.grasp_hold`` is in the reward program's
+to the stage reward, where ``g_t`` is the gripper command of step ``t`` of the chunk (the
+action space's gripper channel, scaled so that 1 is open and 0 closed) and ``w = steering.grasp_hold`` is in the reward program's
 units (the tabletop programs return negative squared distances in m², so ``w = 0.05`` makes a
 fully opening chunk cost as much as a 22 cm miss). Guidance then pushes the gripper channel
 closed like any other reward gradient, and FK resampling and best-of-B selection prefer the
@@ -48,18 +48,23 @@ ActionReward = Callable[[Tensor], Tensor]  # unnormalized actions (B, T, D) -> (
 GripperGoal = Literal["closed", "open"]
 
 
-def grasp_hold_reward(weight: float, goal: GripperGoal = "closed") -> ActionReward:
-    """``actions (B, T, D)`` (last channel = gripper command, 1 open) -> ``(B,)``, ``≤ 0``.
+def grasp_hold_reward(weight: float, goal: GripperGoal = "closed", *, index: int = -1,
+                      open_cmd: float = 1.0, closed_cmd: float = 0.0) -> ActionReward:
+    """``actions (B, T, D)`` -> ``(B,)``, ``≤ 0``. Channel ``index`` is the gripper command, read
+    as ``g = (command - closed_cmd) / (open_cmd - closed_cmd)`` (1 open, 0 closed: the tabletop's
+    commands as they are; LIBERO's -1 open / 1 closed mapped onto them).
 
     goal "closed" (hold): commands past "open" keep their gradient (a clean estimate often
     overshoots 1 slightly); commands at or below 0 are closed and cost nothing. goal "open"
     (reopen): the mirror image, commands at or above 1 cost nothing."""
+    if open_cmd == closed_cmd:
+        raise ValueError(f"grasp hold needs distinct open and closed commands, got {open_cmd}")
     if weight < 0:
         raise ValueError(f"grasp hold weight must be >= 0, got {weight}")
     if goal not in ("closed", "open"):
         raise ValueError(f"grasp hold goal must be 'closed' or 'open', got {goal!r}")
     def reward(actions: Tensor) -> Tensor:
-        grip = actions[..., -1]
+        grip = (actions[..., index] - closed_cmd) / (open_cmd - closed_cmd)
         off_goal = grip if goal == "closed" else 1.0 - grip  # > 0: short of the goal
         return -weight * off_goal.clamp(min=0.0).mean(dim=-1)
 
