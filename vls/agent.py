@@ -120,14 +120,16 @@ def grasp_hold_for(steering, controller) -> tuple[float, str]:
     return 0.0, "closed"
 
 
-def action_adapter(space: ActionSpace, device: str):
+def action_adapter(space: ActionSpace, device: str, kinematics: str = "batched"):
     """The ``actions (B, T, D) -> EE trajectory (B, T, 3)`` adapter a world's action space
-    declares: forward kinematics of its arm, or the cumulative sum of EE deltas (origin set per
-    chunk from ``obs["ee_pos"]``)."""
+    declares: forward kinematics of its arm (``kinematics``: "batched" or "pk", see
+    ``RunConfig``), or the cumulative sum of EE deltas (origin set per chunk from
+    ``obs["ee_pos"]``)."""
     from vls.policies.adapters import EEDeltaToTrajectory, JointToEETrajectory
 
     if space.kind == "joint_targets":
-        return JointToEETrajectory(device, urdf_path=space.urdf_path, ee_link=space.ee_link)
+        return JointToEETrajectory(device, urdf_path=space.urdf_path, ee_link=space.ee_link,
+                                   kinematics=kinematics)
     return EEDeltaToTrajectory(np.zeros(3), device, scale=space.delta_scale)
 
 
@@ -149,7 +151,7 @@ class SteeredAgent:
             raise ValueError(f"the policy acts in {policy.action_dim} dimensions but the world's "
                              f"{space.kind} actions have {space.dim}; use a policy trained for this world")
         self.cfg, self.policy, self.vlm, self.space, self.device = cfg, policy, vlm, space, device
-        self.adapter = adapter if adapter is not None else action_adapter(space, device)
+        self.adapter = adapter if adapter is not None else action_adapter(space, device, cfg.kinematics)
         self.steer_cfg, self.ctrl_cfg = resolve_method(cfg.method, cfg.steering, cfg.controller)
         self.base_cfg, _ = resolve_method("base", cfg.steering, cfg.controller)
         self.n_exec = cfg.action_steps or policy.n_action_steps

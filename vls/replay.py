@@ -42,6 +42,8 @@ def _config(rec: Recording, overrides: list[str], config_file: str | Path | None
         base = rec.meta["config"]
     except KeyError as exc:
         raise RecordingError(f"recording {rec.path} has no meta/config; it was not written by vls run") from exc
+    # recorded before the adapter's kinematics was an option: pytorch-kinematics' chain
+    base = {"kinematics": "pk", **base}
     return build_run_config(config_file, overrides, base=base)
 
 

@@ -65,6 +65,10 @@ class RunConfig:
     max_steps: control steps per episode (0 = the task's horizon).
     action_steps: actions executed per chunk (0 = the policy's ``n_action_steps``).
     threads: torch CPU threads (results are bit-identical only for the same count).
+    kinematics: forward kinematics of a joint-target world's arm in the action adapter:
+        "batched" (``vls.policies.adapters.BatchedSerialChain``: a few batched matmuls per joint,
+        ~2x faster per call on a CPU) or "pk" (pytorch-kinematics' chain, the same kinematics
+        to float rounding; recordings made before this option existed replay with it).
     record: write ``recording.h5`` (needed by ``vls replay``); transcript and keypoint PNG are
         always written when an output folder is given.
     max_joint_step: bound on how far each executed joint target may move from the previous one
@@ -103,6 +107,7 @@ class RunConfig:
     max_steps: int = 0
     action_steps: int = 0
     threads: int = 1
+    kinematics: str = "batched"
     record: bool = True
     max_joint_step: float = 0.1
     reperceive_on_retry: bool = True
@@ -141,6 +146,8 @@ class RunConfig:
             raise ValueError("max_steps and action_steps must be >= 0 (0 = the task's / policy's default)")
         if self.threads < 1:
             raise ValueError(f"threads must be >= 1, got {self.threads}")
+        if self.kinematics not in ("batched", "pk"):
+            raise ValueError(f"kinematics must be 'batched' or 'pk', got {self.kinematics!r}")
         if self.max_joint_step < 0:
             raise ValueError(f"max_joint_step must be >= 0 (0 = off), got {self.max_joint_step}")
         resolve_targets(self.task, self.instruction, self.targets)  # the world must read them

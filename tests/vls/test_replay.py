@@ -71,3 +71,16 @@ def test_rerun_export(run_dir, tmp_path):
     out = export_rerun(run_dir / "episodes" / "0000", tmp_path / "ep.rrd")
     assert out.stat().st_size > 10_000
     assert out.read_bytes()[:3] == b"RRF"  # Rerun's file magic
+
+
+def test_recordings_from_before_the_kinematics_option_replay_with_pytorch_kinematics(run_dir):
+    from types import SimpleNamespace
+
+    from vls.recording import read_recording
+    from vls.replay import _config
+
+    rec = read_recording(run_dir / "episodes" / "0000" / "recording.h5")
+    assert rec.meta["config"]["kinematics"] == "batched"  # what a run uses now, recorded
+    assert _config(rec, []).kinematics == "batched"
+    legacy = {k: v for k, v in rec.meta["config"].items() if k != "kinematics"}
+    assert _config(SimpleNamespace(meta={"config": legacy}, path=rec.path), []).kinematics == "pk"

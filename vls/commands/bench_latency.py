@@ -37,10 +37,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--compare", default=DEFAULT_COMPARE, metavar="M1,M2,...",
                         help=f"methods timed side by side (default {DEFAULT_COMPARE}; 'base' is the "
                              "plain sampler at the same B)")
-    parser.add_argument("--kinematics", choices=["pk", "batched"], default="pk",
-                        help="the joint->EE adapter's kinematics (JointToEETrajectory): pk "
-                             "(default) or batched; a method named NAME+batched in --compare "
-                             "runs NAME with the batched kinematics beside the default")
+    parser.add_argument("--kinematics", choices=["pk", "batched"], default="batched",
+                        help="the joint->EE adapter's kinematics (JointToEETrajectory): batched "
+                             "(default, as `vls run`) or pk (pytorch-kinematics); a method named "
+                             "NAME+pk or NAME+batched in --compare runs NAME with that kinematics "
+                             "beside the default")
     parser.add_argument("--results", metavar="FILE", default=None,
                         help="an eval results.json: adds its success-vs-latency table")
     parser.add_argument("--exec-steps", type=int, default=None,
@@ -143,7 +144,7 @@ def run_latency(args: argparse.Namespace) -> int:
     cond, adapter, reward_fn, reward_name = _task_pieces(args, policy, device)
     adapters = {"pk": adapter, "batched": adapter}
     if isinstance(adapter, JointToEETrajectory):
-        adapters["batched"] = JointToEETrajectory(device, kinematics="batched")
+        adapters = {k: JointToEETrajectory(device, kinematics=k) for k in adapters}
         adapter = adapters[args.kinematics]
 
     names = [m.strip() for m in args.compare.split(",") if m.strip()]
@@ -156,13 +157,13 @@ def run_latency(args: argparse.Namespace) -> int:
     cfgs = {"base": plain_cfg}
     for name in names:
         if name != "base":
-            method = name.removesuffix("+batched")
+            method = name.partition("+")[0]
             cfgs[name] = replace(resolve_method(method, steering)[0], batch_size=args.B)
 
     def chunk(name: str, seed: int) -> None:
         gen = torch.Generator(device=device).manual_seed(seed)
         rfn = None if name == "base" else reward_fn
-        ad = adapters["batched"] if name.endswith("+batched") else adapter
+        ad = adapters.get(name.partition("+")[2], adapter)
         steer(policy, cond, rfn, ad if rfn is not None else None, cfgs[name], generator=gen)
 
     def plan(cfg):
