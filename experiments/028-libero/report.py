@@ -6,19 +6,10 @@
 from __future__ import annotations
 
 import json
-import math
 import sys
 from pathlib import Path
 
-
-def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
-    if n == 0:
-        return 0.0, 0.0
-    p = k / n
-    d = 1 + z * z / n
-    c = (p + z * z / (2 * n)) / d
-    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
-    return max(0.0, c - h), min(1.0, c + h)
+from vls.evaluation.stats import wilson_interval as wilson
 
 
 def main(paths: list[str]) -> int:
