@@ -97,12 +97,16 @@ class World(Protocol):
     action_space: see ``ActionSpace``.
     workspace_bounds: ``[[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]]`` world metres, the box
         perception keeps keypoints in (the table in front of the robot).
+    control_dt: seconds one ``step`` lasts on the robot (what a chunk's compute time is
+        measured against).
     """
 
     task: object
     action_space: ActionSpace
     workspace_bounds: list[list[float]]
 
+    @property
+    def control_dt(self) -> float: ...
     @property
     def objects(self) -> dict[str, str]: ...
     @property

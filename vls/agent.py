@@ -60,7 +60,8 @@ class ChunkDecision:
     used. hold, hold_goal: grasp-hold weight and goal. open_gripper: execute it with the
     gripper commanded open (a retried grasp). result: the sampler's ``SteeringResult``.
     chunk: ``(T, D)`` float64 actions; traj: ``(T, 3)`` the chosen EE trajectory; ms: sampling
-    time.
+    time. start: the entry execution begins at (``RunConfig.overlap_steps`` for a chunk
+    computed while the previous one executed: its first entries were that one's last; else 0).
     """
 
     index: int
@@ -76,6 +77,7 @@ class ChunkDecision:
     chunk: np.ndarray
     traj: np.ndarray
     ms: float
+    start: int = 0
 
 
 @dataclass
@@ -164,6 +166,14 @@ class SteeredAgent:
         # a plug-in method (vls.methods: gpc, hybrid, fm-steer, resvla) samples its own way; its
         # frozen extra parts load once per process; None = every other method, which use steer
         self.plugin = plugin_sampler(cfg, policy, device)
+        self.overlap = cfg.overlap_steps
+        if self.overlap and self.overlap + self.n_exec > policy.horizon:
+            raise ValueError(f"overlap_steps={self.overlap} + {self.n_exec} executed actions exceed the "
+                             f"policy's chunk horizon {policy.horizon}")
+        if self.overlap and self.plugin is not None:
+            raise ValueError(f"overlap_steps needs the steering sampler; method {cfg.method!r} "
+                             "samples its own way")
+        self.previous: ChunkDecision | None = None  # the chunk executing while the next is computed
         self.program = None
         self.controller = None
         self.kp: Keypoints | None = None
@@ -228,7 +238,8 @@ class SteeredAgent:
 
     # ------------------------------------------------------------------------------ chunks
     def act(self, obs: dict[str, np.ndarray], index: int, seed: int) -> ChunkDecision:
-        """Sample chunk ``index`` from observation ``obs`` with sampler seed ``seed``."""
+        """Sample chunk ``index`` from observation ``obs`` with sampler seed ``seed`` (with
+        ``overlap_steps``, after the actions the previous chunk executes meanwhile)."""
         from vls.steering import steer
         from vls.steering.grasp_hold import grasp_hold_reward
 
@@ -256,15 +267,21 @@ class SteeredAgent:
         cond = self.policy.encode(obs)
         sample = steer if self.plugin is None else self.plugin  # a plug-in: steer's inputs + obs, index
         extra = {} if self.plugin is None else {"obs": obs, "index": index}
+        prev, start = self.previous, 0
+        if self.overlap and prev is not None:
+            end = prev.start + self.n_exec
+            extra["prefix"] = torch.as_tensor(prev.chunk[end - self.overlap:end], device=self.device)
+            start = self.overlap
         res = sample(self.policy, cond, reward_fn, self.adapter if program is not None else None,
                      steer_cfg, guidance_weight=weight, generator=gen, action_reward=action_reward, **extra)
         ms = 1000.0 * (time.perf_counter() - t0)
-        return ChunkDecision(
+        self.previous = ChunkDecision(
             index=index, seed=int(seed), stage=stage, score_stage=score_stage,
             guidance_weight=float(weight), lam=float(weight * steer_cfg.lambda_max), hold=hold,
             hold_goal=hold_goal, open_gripper=bool(self.cfg.open_on_retry and c is not None and c.reopen),
             result=res, chunk=res.chunk.detach().cpu().numpy().astype(np.float64),
-            traj=self.trajectory(res), ms=ms)
+            traj=self.trajectory(res), ms=ms, start=start)
+        return self.previous
 
     def trajectory(self, res) -> np.ndarray:
         """EE trajectory ``(T, 3)`` of the chosen particle (through the adapter when not scored)."""

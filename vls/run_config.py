@@ -69,6 +69,14 @@ class RunConfig:
         "batched" (``vls.policies.adapters.BatchedSerialChain``: a few batched matmuls per joint,
         ~2x faster per call on a CPU) or "pk" (pytorch-kinematics' chain, the same kinematics
         to float rounding; recordings made before this option existed replay with it).
+    overlap_steps: overlapped execution, as real-time chunking does. 0 (default) = each chunk is
+        computed after the previous one has executed, while the robot waits. d >= 1 = chunk
+        k+1 is computed from the observation d control steps before chunk k ends (the
+        controller observes then too), with its first d actions fixed to the d actions chunk k
+        still executes meanwhile (inpainting: ``steer``'s ``prefix``); it executes from entry
+        d on. Needs d + action_steps <= the policy's horizon and the steering sampler (not a
+        plug-in method). Either way the summary reports ``wait_share``: the share of control
+        steps the robot would have stood still waiting for a chunk at the measured chunk times.
     record: write ``recording.h5`` (needed by ``vls replay``); transcript and keypoint PNG are
         always written when an output folder is given.
     max_joint_step: bound on how far each executed joint target may move from the previous one
@@ -108,6 +116,7 @@ class RunConfig:
     action_steps: int = 0
     threads: int = 1
     kinematics: str = "batched"
+    overlap_steps: int = 0
     record: bool = True
     max_joint_step: float = 0.1
     reperceive_on_retry: bool = True
@@ -146,6 +155,8 @@ class RunConfig:
             raise ValueError("max_steps and action_steps must be >= 0 (0 = the task's / policy's default)")
         if self.threads < 1:
             raise ValueError(f"threads must be >= 1, got {self.threads}")
+        if self.overlap_steps < 0:
+            raise ValueError(f"overlap_steps must be >= 0 (0 = off), got {self.overlap_steps}")
         if self.kinematics not in ("batched", "pk"):
             raise ValueError(f"kinematics must be 'batched' or 'pk', got {self.kinematics!r}")
         if self.max_joint_step < 0:

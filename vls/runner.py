@@ -21,6 +21,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import logging
+import math
 import statistics
 import time
 from dataclasses import dataclass
@@ -128,7 +129,9 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
     collapsed, 0 = every stage done; empty when unsteered), ``outcome`` (``world.outcome()``),
     ``chunk_ms_median`` (sampling time per chunk, 0.1 ms), ``error`` (None here), and
     ``steered``, ``unsteered`` (the method wanted reward programs and got none: it ran
-    unsteered), ``chunks``, ``instruction``, ``targets``, ``notes`` (e.g. why it ran unsteered).
+    unsteered), ``chunks`` (executed), ``wait_share`` (``_Waits``: the share of control steps
+    the robot would have waited for chunks), ``instruction``, ``targets``, ``notes`` (e.g. why it
+    ran unsteered).
     """
     import torch
 
@@ -176,13 +179,34 @@ def _drive(cfg: RunConfig, seed: int, parts: Parts, world, recorder_cls) -> Epis
 
     obs = world.observation()
     chunk_i, chunk_ms, stages_seen = 0, [], []
-    while step < max_steps and not world.decided():
-        d = agent.act(obs, chunk_i, chunk_seed(seed, chunk_i))
+    n, overlap = agent.n_exec, agent.overlap
+    waits = _Waits(world.control_dt, overlap)
+
+    def observe(d: ChunkDecision) -> None:
+        gripper = world.gripper_opening(obs)
+        rec.chunks[-1]["gripper_after"] = gripper
+        seen = agent.observe(d, gripper)
+        if seen.look is not None:
+            _record_look(rec, step, seen.look, seen.keypoints, world)
+        if seen.event is not None:
+            rec.add_stage_event({"chunk": d.index, "step": step, **seen.event})
+
+    def decide(index: int) -> ChunkDecision:
+        d = agent.act(obs, index, chunk_seed(seed, index))
         chunk_ms.append(d.ms)
+        waits.add(d)
         if agent.controller:
             stages_seen.append(d.stage)
         rec.add_chunk(_chunk_record(d, obs, step, agent.steered))
-        for action in d.chunk[:agent.n_exec]:
+        return d
+
+    d = decide(0) if max_steps > 0 and not world.decided() else None
+    while d is not None:
+        nxt = None
+        for j, action in enumerate(d.chunk[d.start:d.start + n]):
+            if overlap and j == n - overlap:  # the next chunk is computed while these execute
+                observe(d)
+                nxt = decide(chunk_i + 1)
             a = agent.action_to_send(d, action, world.last_sent())
             if video is not None:
                 video.frame(agent, d, step)
@@ -191,13 +215,13 @@ def _drive(cfg: RunConfig, seed: int, parts: Parts, world, recorder_cls) -> Epis
             step += 1
             if step >= max_steps or world.decided():
                 break
-        gripper = world.gripper_opening(obs)
-        rec.chunks[-1]["gripper_after"] = gripper
-        seen = agent.observe(d, gripper)
-        if seen.look is not None:
-            _record_look(rec, step, seen.look, seen.keypoints, world)
-        if seen.event is not None:
-            rec.add_stage_event({"chunk": chunk_i, "step": step, **seen.event})
+        ended = step >= max_steps or world.decided()
+        if nxt is None:
+            observe(d)
+            nxt = None if ended else decide(chunk_i + 1)
+        elif ended:
+            observe(nxt)  # decided while d executed and never executed itself: replay sees it too
+        d = None if ended else nxt
         chunk_i += 1
 
     success = bool(world.success())
@@ -211,7 +235,7 @@ def _drive(cfg: RunConfig, seed: int, parts: Parts, world, recorder_cls) -> Epis
         "outcome": outcome,
         "chunk_ms_median": round(statistics.median(chunk_ms), 1) if chunk_ms else None, "error": None,
         "steered": agent.steered, "unsteered": agent.want_program and agent.program is None,
-        "chunks": chunk_i, "instruction": instruction,
+        "chunks": chunk_i, "wait_share": waits.share(step), "instruction": instruction,
         "targets": dict(world.task.targets), "notes": notes,
     }
     rec.outcome = {**outcome, "success": success, "steps": int(step), "notes": notes,
@@ -220,6 +244,29 @@ def _drive(cfg: RunConfig, seed: int, parts: Parts, world, recorder_cls) -> Epis
         video.last_frame(agent, success, outcome)
     return EpisodeResult(record=record, recorder=rec, video=video and video.video,
                          annotated=start.annotated, transcript=transcript)
+
+
+class _Waits:
+    """Control steps the robot would stand still waiting for chunks, at the measured chunk
+    times: a chunk computed after the previous one executed keeps the robot waiting for all of
+    its compute time; one computed while the previous one's last ``overlap`` actions execute
+    only for what exceeds them. The first chunk (computed before the episode starts) is not
+    counted."""
+
+    def __init__(self, control_dt: float, overlap: int) -> None:
+        self.dt, self.overlap, self.steps, self.first = float(control_dt), int(overlap), 0, True
+
+    def add(self, d: ChunkDecision) -> None:
+        if self.first:
+            self.first = False
+            return
+        needed = math.ceil(d.ms / 1000.0 / self.dt)
+        self.steps += max(0, needed - (self.overlap if d.start else 0))
+
+    def share(self, executed: int) -> float:
+        """Waiting steps over all steps (waiting + executed)."""
+        total = self.steps + executed
+        return round(self.steps / total, 4) if total else 0.0
 
 
 def _chunk_record(d: ChunkDecision, obs: dict, step: int, steered: bool) -> dict[str, Any]:
@@ -357,14 +404,16 @@ def run_episodes(cfg: RunConfig, out_dir: str | Path | None, *, progress: bool =
 
 def format_summary(summary: dict[str, Any]) -> str:
     """A small results table for the end of ``vls run``."""
-    rows = ["| episode | seed | success | steps | outcome | VLM queries | chunk ms | note |",
-            "|---|---|---|---|---|---|---|---|"]
+    rows = ["| episode | seed | success | steps | outcome | VLM queries | chunk ms | waited | note |",
+            "|---|---|---|---|---|---|---|---|---|"]
     for i, r in enumerate(summary["episodes"]):
         ms = r.get("chunk_ms_median")
         note = r.get("error") or "; ".join(r.get("notes") or []) or ""
         outcome = ", ".join(f"{k}: {v}" for k, v in (r.get("outcome") or {}).items())
+        wait = r.get("wait_share")
         rows.append(f"| {i} | {r['seed']} | {'yes' if r['success'] else 'no'} | {r['steps']} | {outcome} | "
-                    f"{r['vlm_queries']} | {'–' if ms is None else f'{ms:.0f}'} | {note[:80]} |")
+                    f"{r['vlm_queries']} | {'–' if ms is None else f'{ms:.0f}'} | "
+                    f"{'–' if wait is None else f'{wait:.0%}'} | {note[:80]} |")
     n, k = summary["n_episodes"], sum(r["success"] for r in summary["episodes"])
     rows.append(f"\nsuccess {k}/{n} = {100 * summary['success_rate']:.0f}% ({summary['method']})")
     if summary.get("unsteered"):

@@ -84,3 +84,30 @@ def test_recordings_from_before_the_kinematics_option_replay_with_pytorch_kinema
     assert _config(rec, []).kinematics == "batched"
     legacy = {k: v for k, v in rec.meta["config"].items() if k != "kinematics"}
     assert _config(SimpleNamespace(meta={"config": legacy}, path=rec.path), []).kinematics == "pk"
+
+
+def test_overlapped_execution_continues_each_chunk_and_replays_exactly(run_dir, tmp_path):
+    """overlap_steps=2: every chunk after the first starts with the two actions the previous one
+    executed while it was computed, executes from entry 2, and the episode replays exactly."""
+    import numpy as np
+
+    from vls.recording import read_recording
+    from vls.run_config import build_run_config
+    from vls.runner import run_episodes
+
+    rec0 = read_recording(run_dir / "episodes" / "0000" / "recording.h5")
+    cfg = build_run_config(None, [f"policy={rec0.meta['config']['policy']}", "method=vls-no-fk",
+                                  "steering.batch_size=2", "steering.num_steps=2",
+                                  "steering.mcmc_steps=1", "max_steps=24", "overlap_steps=2",
+                                  "video.enabled=false"])
+    summary = run_episodes(cfg, tmp_path / "run", progress=False)
+    ep = tmp_path / "run" / "episodes" / "0000"
+    rec = read_recording(ep / "recording.h5")
+    chunks = [np.asarray(c["chunk"]) for c in rec.chunks]
+    n = rec.meta["action_steps"]
+    assert len(chunks) >= 3 and 0.0 <= summary["episodes"][0]["wait_share"] < 1.0
+    for i in range(1, len(chunks)):
+        start = 0 if i == 1 else 2
+        np.testing.assert_allclose(chunks[i][:2], chunks[i - 1][start + n - 2:start + n], atol=1e-6)
+    assert main(["replay", str(ep)]) == 0
+    assert json.loads((ep / "replay.json").read_text())["identical"] is True

@@ -363,3 +363,25 @@ def test_an_mcmc_window_changes_nothing_for_a_policy_without_mcmc():
     cfg = SteeringConfig(batch_size=6, num_steps=5)
     a, b = run(pol, cfg, seed=2), run(pol, replace(cfg, mcmc_window=[0.8, 1.0]), seed=2)
     assert torch.equal(a.particles, b.particles)
+
+
+@pytest.mark.parametrize("kind", ["diffusion", "flow"])
+def test_a_given_prefix_is_kept_and_the_chunk_continues_its_mode(kind):
+    """Overlapped execution: a chunk inpainted after a prefix from one mode of a bimodal prior
+    starts with exactly that prefix and continues in the same mode; without it, half and half."""
+    from vls.steering.toy import GaussianMixturePolicy
+
+    means = [[[-1.0]] * 4, [[1.0]] * 4]                       # (J=2, T=4, D=1)
+    pol = GaussianMixturePolicy(means, [0.1, 0.1], [0.5, 0.5], kind=kind, scale=2.0, offset=0.5)
+    cfg = SteeringConfig(batch_size=200, num_steps=10, guidance=False, fk=False, rbf=False,
+                         mcmc_steps=1, select="sample")
+    prefix = torch.tensor([[-1.0], [-1.0]], dtype=torch.float64)  # mode 0's start (env units)
+    gen = torch.Generator().manual_seed(0)
+    res = steer(pol, pol.encode().double(), None, None, cfg, generator=gen, prefix=prefix)
+    assert torch.equal(res.particles[:, :2], prefix.expand(200, -1, -1))
+    continues = res.particles[:, 2:, 0].mean(-1)
+    assert (continues < 0).float().mean() > 0.9   # replacement inpainting: 0.95 / 0.97 here
+    free = steer(pol, pol.encode().double(), None, None, cfg, generator=gen).particles
+    assert 0.35 < (free[:, :, 0].mean(-1) < 0).float().mean() < 0.65
+    with pytest.raises(ValueError, match="prefix must be"):
+        steer(pol, pol.encode().double(), None, None, cfg, generator=gen, prefix=torch.zeros(4, 1))

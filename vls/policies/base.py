@@ -35,6 +35,9 @@ class DenoisingPolicy(Protocol):
     def unnormalize(self, x: Tensor) -> Tensor:
         """Normalized chunk ``(B, T, D)`` -> environment actions ``(B, T, D)``, differentiable."""
 
+    def normalize(self, actions: Tensor) -> Tensor:
+        """Environment actions ``(..., D)`` -> the normalized space (``unnormalize``'s inverse)."""
+
 
 class ActionToTrajectory(Protocol):
     """Adapter from environment actions to the end-effector trajectory that rewards score."""

@@ -67,6 +67,10 @@ class Schedule(Protocol):
                 generator: torch.Generator | None = None) -> Tensor:
         """Forward transition from ``time_next`` back to the noisier ``time``."""
 
+    def noised(self, x0: Tensor, time, generator: torch.Generator | None = None) -> Tensor:
+        """A draw of ``q(x_time | x0)``, the training path from a clean ``x0`` (``x0`` itself at
+        the clean level): what inpainting puts where the chunk is given."""
+
 
 @dataclass(frozen=True)
 class DiffusionSchedule:
@@ -170,6 +174,12 @@ class DiffusionSchedule:
         ratio = self.alpha_bar(k) / self.alpha_bar(k_next)
         return math.sqrt(ratio) * x_next + math.sqrt(1 - ratio) * _randn_like(x_next, generator)
 
+    def noised(self, x0: Tensor, k: int, generator: torch.Generator | None = None) -> Tensor:
+        """``q(x_k | x_0)`` drawn with ``generator``; ``x0`` itself at ``k = 0``."""
+        if k == 0:
+            return x0
+        return self.add_noise(x0, _randn_like(x0, generator), k)
+
     def noise_std(self, k: int) -> float:
         """``sqrt(1 - ᾱ_k)``, the factor in front of the guidance gradient in Eq. 2."""
         return math.sqrt(1 - self.alpha_bar(k))
@@ -262,6 +272,13 @@ class FlowSchedule:
         s_t, s_next = 1 - t, 1 - t_next
         ratio = t / t_next
         return s_next * math.sqrt(max(s_t**2 - (ratio * s_next) ** 2, 0.0)) / s_t
+
+    @staticmethod
+    def noised(x1: Tensor, t: float, generator: torch.Generator | None = None) -> Tensor:
+        """``t·a + (1-t)·ε`` drawn with ``generator``; ``a`` itself at ``t = 1``."""
+        if t >= 1:
+            return x1
+        return t * x1 + (1 - t) * _randn_like(x1, generator)
 
     @staticmethod
     def renoise(

@@ -233,6 +233,7 @@ def feynman_kac_step(
 def steer(
     policy: DenoisingPolicy, cond: Tensor, reward_fn, adapter, cfg: SteeringConfig, *,
     guidance_weight: float = 1.0, generator: torch.Generator, action_reward=None,
+    prefix: Tensor | None = None,
 ) -> SteeringResult:
     """Sample one steered action chunk from the frozen ``policy``.
 
@@ -247,6 +248,11 @@ def steer(
     action_reward: optional ``actions (B, T, D) -> (B,)`` added to ``reward_fn``'s value wherever
         it is used (guidance, FK, selection); trusted code such as
         ``vls.steering.grasp_hold.grasp_hold_reward``. Needs a ``reward_fn``.
+    prefix: optional ``(d, D)`` environment actions, ``1 <= d < T``, the chunk must begin with
+        (overlapped execution: what the robot executes while this chunk is computed). The chunk
+        is inpainted: after every step the first ``d`` entries of every particle are a fresh
+        draw of ``q(x_time | prefix)`` (``prefix`` itself at the clean level), so the rest is
+        denoised, guided and scored as the continuation of the given actions.
     """
     cfg.check_for(policy.schedule)
     w = float(guidance_weight)
@@ -282,6 +288,8 @@ def steer(
 
     x = torch.randn((B, policy.horizon, policy.action_dim), generator=generator, device=dev,
                     dtype=cond.dtype)
+    inpaint = _inpainter(policy, prefix, x, generator)
+    x = inpaint(x, grid[0][0])
     log_w = torch.zeros(B, device=dev, dtype=x.dtype)
     r_prev = torch.zeros(B, device=dev, dtype=x.dtype)
     rows: dict[str, list] = {k: [] for k in TRACE_KEYS}  # floats/bools, or 0-dim tensors on dev
@@ -327,13 +335,14 @@ def steer(
                 rows["guidance_norm"].append(zero if g_norm is None else g_norm)
                 rows["repulsion_norm"].append(zero if r_norm is None else r_norm)
             with record_function("steer/step"):               # Eq. 2 / Eq. 3 inside the step
-                x_next = transition(policy, x_cur, s.out + corr, time, time_next, cfg, generator)
+                x_next = inpaint(transition(policy, x_cur, s.out + corr, time, time_next, cfg,
+                                            generator), time_next)
         x = x_next
 
     with record_function("steer/final"):
         bound = action_bound(cfg.clip_output, cfg, x)
         if bound is not None:
-            x = x.clamp(-bound, bound)
+            x = inpaint(x.clamp(-bound, bound), grid[-1][1])
         with torch.no_grad():
             actions = policy.unnormalize(x)
             traj, stage_r = _final_scores(adapter, reward_fn, actions, warnings)
@@ -358,6 +367,23 @@ def steer(
         weights=weights.detach().cpu(),
         traj=None if traj is None else traj.detach(), trace=trace, warnings=warnings,
     )
+
+
+def _inpainter(policy: DenoisingPolicy, prefix: Tensor | None, x: Tensor, generator):
+    """``(x, time) -> x`` with its first ``d`` steps replaced by a draw of ``q(x_time | prefix)``
+    (see ``steer``'s ``prefix``); the identity without a prefix."""
+    if prefix is None:
+        return lambda x_now, time: x_now
+    B, T, D = x.shape
+    if prefix.dim() != 2 or prefix.shape[1] != D or not 1 <= prefix.shape[0] < T:
+        raise ValueError(f"prefix must be (d, {D}) with 1 <= d < {T}, got {tuple(prefix.shape)}")
+    given = policy.normalize(prefix.to(x.device, x.dtype))[None].expand(B, -1, -1)
+    d = given.shape[1]
+
+    def inpaint(x_now: Tensor, time) -> Tensor:
+        return torch.cat([policy.schedule.noised(given, time, generator), x_now[:, d:]], dim=1)
+
+    return inpaint
 
 
 def _final_scores(adapter, reward_fn, actions: Tensor, warnings: list[str]):

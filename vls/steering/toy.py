@@ -103,6 +103,9 @@ class GaussianMixturePolicy:
     def unnormalize(self, x: Tensor) -> Tensor:
         return x * self.scale + self.offset
 
+    def normalize(self, actions: Tensor) -> Tensor:
+        return (actions - self.offset) / self.scale
+
     def sample_prior(self, n: int, generator: torch.Generator) -> Tensor:
         """``n`` exact samples ``(n, T, D)`` of the mixture, environment units."""
         comp = torch.multinomial(self.weights.float(), n, replacement=True, generator=generator)
