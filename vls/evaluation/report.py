@@ -24,7 +24,8 @@ def aggregate(jobs: list[EpisodeJob], results: dict[str, dict[str, Any]]) -> lis
     ``results`` maps ``job.key`` to the episode record. Crashed episodes count as failures in
     ``n`` and ``success_rate`` (and in ``errors``); ``mean_steps`` and ``chunk_ms_median`` are
     over the episodes that ran. ``unsteered`` counts the episodes whose method wanted reward
-    programs and ran unsteered (their reward generation failed).
+    programs and ran unsteered (their reward generation failed); ``wait_share`` is the mean
+    share of control steps the robot would have waited for chunks (``vls.runner``).
     """
     rows = []
     for cell, cell_jobs in _cells(jobs).items():
@@ -43,6 +44,8 @@ def aggregate(jobs: list[EpisodeJob], results: dict[str, dict[str, Any]]) -> lis
             "chunk_ms_median": statistics.median(ms) if ms else None,
             "errors": n - len(ran),
             "unsteered": sum(1 for r in ran if r.get("unsteered")),
+            "wait_share": (statistics.fmean(r["wait_share"] for r in ran if "wait_share" in r)
+                           if any("wait_share" in r for r in ran) else None),
         })
     return rows
 
