@@ -108,3 +108,18 @@ def test_composed_policy_runs_under_the_steering_sampler_and_weight_one_is_the_r
     out = steer(mixed, mixed.encode(None), None, None, cfg, generator=torch.Generator().manual_seed(0))
     # the product of N(-0.5, 0.2²)^½ N(0.7, 0.4²)^½ has mean (-0.5/0.04 + 0.7/0.16)/(1/0.04 + 1/0.16) = -0.26
     assert abs(float(out.chunk.mean()) - (-0.26)) < 0.25
+
+
+def test_reward_scored_weight_search_runs_without_a_success_signal(tmp_path):
+    """--score reward: each weight is scored by the instruction's stage-1 reward of its first
+    chunks on the tuning scene (negative squared distances in m^2), and the best one is named."""
+    import json
+
+    from vls.evaluation.gpc_search import main
+
+    assert main(["--task", "touch_cube", "--method", "gpc", "--score", "reward", "--grid", "0,1",
+                 "--episodes", "1", "--chunks", "1", "--seed", "500", "--out", str(tmp_path)]) == 0
+    doc = json.loads((tmp_path / "search.json").read_text())
+    scores = {float(w): s for w, s in doc["scores"].items()}
+    assert set(scores) == {0.0, 1.0} and all(-1.0 < s < 0.0 for s in scores.values())
+    assert doc["best"] == max(scores, key=scores.get) and doc["score"] == "reward"
