@@ -39,19 +39,26 @@ def cluster_candidates(features: np.ndarray, k: int, seed: int, n_init: int = 1)
     return np.unique(np.array(picks, dtype=np.int64))
 
 
-def object_centre(points: np.ndarray, percentile: float) -> np.ndarray:
-    """(3,) centre of the box spanned by the ``percentile``-th and (100 - ``percentile``)-th
-    percentiles of an object's fused points (N, 3) along each world axis.
+def object_box(points: np.ndarray, percentile: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(centre (3,), extent (3,))`` of the box spanned by the ``percentile``-th and
+    (100 - ``percentile``)-th percentiles of an object's fused points (N, 3) along each world
+    axis.
 
     Keypoints are observed surface points, so they sit on the faces a camera sees (a cube's
     keypoint is ~2.6 cm from its centre, towards the front camera and up). The box of the
     points spans the object wherever a camera sees it end to end (a top face seen whole, a
-    front face down to the table), so its centre lies inside the object, near its true centre;
-    the percentiles drop stray mask-edge pixels.
+    front face down to the table), so its centre lies inside the object, near its true centre,
+    and its extent is the object's size where seen end to end; the percentiles drop stray
+    mask-edge pixels.
     """
     pts = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     lo, hi = np.percentile(pts, [percentile, 100.0 - percentile], axis=0)
-    return (lo + hi) / 2
+    return (lo + hi) / 2, hi - lo
+
+
+def object_centre(points: np.ndarray, percentile: float) -> np.ndarray:
+    """(3,) centre of ``object_box``."""
+    return object_box(points, percentile)[0]
 
 
 def follow_centres(xyz: np.ndarray, labels: list[str], centres: dict[str, list[float]],

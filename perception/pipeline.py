@@ -26,7 +26,7 @@ from perception.keypoints import (
     cluster_candidates,
     in_workspace,
     merge_close,
-    object_centre,
+    object_box,
     stable_order,
 )
 from perception.segment import SegmentConfig, Segmenter, clean_masks, make_segmenter
@@ -101,7 +101,9 @@ class Keypoints:
     (may fall outside the image for a keypoint seen only by another camera). objects: {object
     name: MuJoCo body name} for the objects that got keypoints, in request order. centres:
     {object name: (3,) world metres} estimated centre of each object in ``objects``, inside the
-    object where the keypoints sit on its seen surface (``keypoints.object_centre``). masks:
+    object where the keypoints sit on its seen surface; extents: {object name: (3,) metres}
+    the size of the box around its seen points that centre is the middle of
+    (``keypoints.object_box``). masks:
     {object name: (H, W) bool} in ``camera``. missing: {object name: reason} for requested
     objects without keypoints (only when on_missing="warn"). timings: seconds per stage.
     """
@@ -113,6 +115,7 @@ class Keypoints:
     masks: dict[str, np.ndarray]
     camera: str
     centres: dict[str, np.ndarray] = field(default_factory=dict)
+    extents: dict[str, np.ndarray] = field(default_factory=dict)
     missing: dict[str, str] = field(default_factory=dict)
     timings: dict[str, float] = field(default_factory=dict)
 
@@ -131,6 +134,7 @@ class Keypoints:
             "pixels": self.pixels.astype(int).tolist(),
             "objects": dict(self.objects),
             "centres": {n: np.round(c, 6).tolist() for n, c in self.centres.items()},
+            "extents": {n: np.round(e, 6).tolist() for n, e in self.extents.items()},
         }
 
 
@@ -234,6 +238,7 @@ def _perceive(frames, cameras, cfg: PerceptionConfig, objects, geom_to_object, s
     rng = np.random.default_rng(cfg.seed)
     xyz_all, obj_all = [], []
     centres: dict[str, np.ndarray] = {}
+    extents: dict[str, np.ndarray] = {}
     missing: dict[str, str] = {}
     timings["features"] = timings["keypoints"] = 0.0
     for oi, name in enumerate(names):
@@ -251,7 +256,7 @@ def _perceive(frames, cameras, cfg: PerceptionConfig, objects, geom_to_object, s
             cand = cand[merge_close(cand, cfg.merge_radius)]
             xyz_all.append(cand)
             obj_all.append(np.full(len(cand), oi))
-            centres[name] = object_centre(points, cfg.centre_percentile)
+            centres[name], extents[name] = object_box(points, cfg.centre_percentile)
         else:
             missing[name] = "all its keypoint candidates lie outside workspace_bounds"
         timings["keypoints"] += time.perf_counter() - t
@@ -279,6 +284,7 @@ def _perceive(frames, cameras, cfg: PerceptionConfig, objects, geom_to_object, s
         xyz=xyz, labels=[names[i] for i in obj.tolist()], pixels=pixels,
         objects={n: bodies[n] for n in names if n in found},
         centres={n: centres[n] for n in names if n in found},
+        extents={n: extents[n] for n in names if n in found},
         masks={n: main_masks[n] for n in names if n in main_masks},
         camera=main.name, missing=missing, timings=timings,
     )

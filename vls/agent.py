@@ -112,14 +112,29 @@ def uses_rewards(steering) -> bool:
 
 def grasp_hold_for(steering, controller) -> tuple[float, str]:
     """(weight, goal) of the grasp-hold reward for the next chunk: ``steering.grasp_hold`` with
-    goal "closed" while the controller wants the gripper kept closed (``keep_closed``), "open"
-    while it wants it reopened for a new grasp (``reopen``), else weight 0 (also without a
-    controller)."""
+    goal "open" while the controller wants the held object let go over the goal (``release``),
+    "closed" while it wants the gripper kept closed (``keep_closed``), "open" while it wants it
+    reopened for a new grasp (``reopen``), else weight 0 (also without a controller)."""
+    if controller is not None and controller.release:
+        return steering.grasp_hold, "open"
     if controller is not None and controller.keep_closed:
         return steering.grasp_hold, "closed"
     if controller is not None and controller.reopen:
         return steering.grasp_hold, "open"
     return 0.0, "closed"
+
+
+HELD_RADIUS_M = 0.12  # an object whose centre is this close to the hand can be the one it holds
+
+
+def held_offset(centres: dict[str, np.ndarray], ee: np.ndarray) -> np.ndarray:
+    """``(3,)`` centre of the object nearest the hand ``ee (3,)`` minus the hand: where the held
+    object is relative to the hand; zeros when no centre lies within ``HELD_RADIUS_M``."""
+    if not centres:
+        return np.zeros(3)
+    nearest = min(centres.values(), key=lambda c: float(np.linalg.norm(np.asarray(c) - ee)))
+    offset = np.asarray(nearest, dtype=np.float64) - ee
+    return offset if float(np.linalg.norm(offset)) <= HELD_RADIUS_M else np.zeros(3)
 
 
 def action_adapter(space: ActionSpace, device: str, kinematics: str = "batched"):
@@ -174,6 +189,7 @@ class SteeredAgent:
             raise ValueError(f"overlap_steps needs the steering sampler; method {cfg.method!r} "
                              "samples its own way")
         self.previous: ChunkDecision | None = None  # the chunk executing while the next is computed
+        self.held_offset: np.ndarray | None = None  # held object's centre - hand (track_held)
         self.program = None
         self.controller = None
         self.kp: Keypoints | None = None
@@ -209,7 +225,7 @@ class SteeredAgent:
             try:
                 resp = self.vlm.generate_rewards(RewardRequest(
                     instruction, kp.xyz, kp.labels, annotated, horizon=self.policy.horizon,
-                    centres=kp.centres))
+                    centres=kp.centres, extents=kp.extents))
                 self.program, self.stage_names = resp.program, list(resp.stages)
                 source, attempts = resp.source, resp.attempts
             except RewardGenerationFailed as exc:
@@ -230,7 +246,8 @@ class SteeredAgent:
         return self.vlm.stage_query(StageRequest(
             self.instruction, self.stage_names, q.current_stage, q.trigger, q.normalized_reward,
             q.gripper_closed, q.gripper_opening, labels=list(self.kp.labels),
-            initial_image=self.annotated, current_image=self._asked))
+            initial_image=self.annotated, current_image=self._asked,
+            held_opening=self.ctrl_cfg.held_opening))
 
     def transcript(self) -> list[dict[str, Any]]:
         """Every VLM exchange of the episode (reward generation, repairs, stage queries)."""
@@ -254,8 +271,14 @@ class SteeredAgent:
         if program is not None:
             kp_t = self.kp_t
 
-            def reward_fn(traj):
-                return program.reward(score_stage, kp_t, traj)
+            if self.held_offset is None:
+                def reward_fn(traj):
+                    return program.reward(score_stage, kp_t, traj)
+            else:  # the held object's path (ControllerConfig.track_held)
+                shift = torch.as_tensor(self.held_offset, dtype=torch.float32, device=self.device)
+
+                def reward_fn(traj):
+                    return program.reward(score_stage, kp_t, traj + shift.to(traj.dtype))
             if hold > 0:
                 sp = self.space
                 action_reward = grasp_hold_reward(hold, hold_goal, index=sp.gripper_index,
@@ -296,9 +319,10 @@ class SteeredAgent:
         a = self.space.limit_joint_step(action, previous, self.cfg.max_joint_step)
         return self.space.open_gripper(a) if decision.open_gripper else a
 
-    def observe(self, decision: ChunkDecision, gripper: float) -> Observed:
+    def observe(self, decision: ChunkDecision, gripper: float, ee: np.ndarray | None = None) -> Observed:
         """Feed the executed chunk's reward and the gripper opening (0 closed .. 1 open) to the
-        controller; look again when a retried grasp starts."""
+        controller; look again when a retried grasp starts, and (``track_held``) when a grasp
+        closes around an object, to measure its offset from the hand at ``ee (3,)``."""
         c = self.controller
         if c is None:
             return Observed()
@@ -311,6 +335,14 @@ class SteeredAgent:
             out.keypoints = self._perceive(out.look)
             self.centres.update(out.keypoints.centres)
             self.kp_t = self.followed_keypoints()
+        if not c.holding:
+            self.held_offset = None
+        elif self.ctrl_cfg.track_held and self.held_offset is None and ee is not None:
+            out.look = self._look_again()
+            out.keypoints = self._perceive(out.look)
+            self.held_offset = held_offset(out.keypoints.centres, np.asarray(ee, dtype=np.float64))
+            logger.debug("holding: the held object's centre is %s m from the hand",
+                        np.round(self.held_offset, 3).tolist())
         if verdict is not None:
             out.event = dict(c.trace[-1])
             if self._asked is not None:

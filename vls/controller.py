@@ -90,6 +90,15 @@ class ControllerConfig:
         closed on nothing read ~0, around a 4 cm cube ~0.48); see ``keep_closed``.
     release_progress: normalized stage reward at or above which a held object may be let go
         (``keep_closed`` turns off).
+    release_open: on the last stage, while a held object's stage progress is at or above this
+        normalized reward, the grasp-hold reward turns to opening the gripper (``release``):
+        a frozen policy trained to let go where its demonstrations did may carry the object over
+        a moved goal and hover there. None (default) = the policy releases when it will.
+    track_held: while the gripper holds an object, stages score the held object's path instead
+        of the hand's: on the grasp, the agent looks again, takes the object whose centre is
+        nearest the hand and shifts every scored trajectory by (that centre - the hand) until
+        the gripper opens (``vls.agent``). For grasps away from an object's centre (a bowl's
+        rim) that place it by its centre. Off = the hand's path, as the paper.
     max_vlm_queries: stage queries per episode (the paper: 10).
     fallback: what decides a trigger when the VLM cannot be asked: "eq9" (see module docstring)
         or "maintain" (nothing changes).
@@ -106,6 +115,8 @@ class ControllerConfig:
     gripper_threshold: float = 0.5
     held_opening: float = 0.25
     release_progress: float = 0.8
+    release_open: float | None = None
+    track_held: bool = False
     max_vlm_queries: int = 10
     fallback: Literal["eq9", "maintain"] = "eq9"
 
@@ -124,6 +135,8 @@ class ControllerConfig:
         if not 0.0 <= self.held_opening <= self.gripper_threshold:
             raise ValueError(f"controller.held_opening must be in [0, gripper_threshold="
                              f"{self.gripper_threshold}], got {self.held_opening}")
+        if self.release_open is not None and not 0.0 <= self.release_open <= 1.0:
+            raise ValueError(f"controller.release_open must be in [0, 1] or null, got {self.release_open}")
         if not 0.0 <= self.release_progress <= 1.0:
             raise ValueError(
                 f"controller.release_progress must be in [0, 1], got {self.release_progress}")
@@ -260,9 +273,22 @@ class StageController:
         ``[held_opening, gripper_threshold)``) and the stage's progress is below
         ``release_progress`` (or unknown, right after a switch)."""
         rho = self._progress
-        return (not self.done and bool(self._gripper_closed)
-                and self._gripper_opening >= self.cfg.held_opening
-                and (rho is None or rho < self.cfg.release_progress))
+        return not self.done and self.holding and (rho is None or rho < self.cfg.release_progress)
+
+    @property
+    def holding(self) -> bool:
+        """The last observed gripper is closed around an object (opening in ``[held_opening,
+        gripper_threshold)``)."""
+        return bool(self._gripper_closed) and self._gripper_opening >= self.cfg.held_opening
+
+    @property
+    def release(self) -> bool:
+        """Whether the next chunk should open the gripper to let the held object go: the last
+        stage, the gripper closed around an object and the stage's progress at or above
+        ``release_open`` (set)."""
+        rho, at = self._progress, self.cfg.release_open
+        return (at is not None and not self.done and self.stage == self.num_stages
+                and self.holding and rho is not None and rho >= at)
 
     @property
     def reopen(self) -> bool:

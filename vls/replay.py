@@ -163,7 +163,7 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
             row.update(recorded_reward=float(r[0]), new_reward=float(r[1]), ee_diff_m=float(np.max(
                 np.linalg.norm(np.asarray(c["selected_traj"]) - d.traj, axis=-1))))
         per_chunk.append(row)
-        seen = agent.observe(d, float(c["gripper_after"]))
+        seen = agent.observe(d, float(c["gripper_after"]), ee=c.get("ee_after"))
         if seen.keypoints is not None:
             perception_identical &= _same_keypoints(seen.keypoints, later_looks[-1]["keypoints"])
 

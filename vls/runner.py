@@ -185,7 +185,8 @@ def _drive(cfg: RunConfig, seed: int, parts: Parts, world, recorder_cls) -> Epis
     def observe(d: ChunkDecision) -> None:
         gripper = world.gripper_opening(obs)
         rec.chunks[-1]["gripper_after"] = gripper
-        seen = agent.observe(d, gripper)
+        rec.chunks[-1]["ee_after"] = np.asarray(obs["ee_pos"], np.float64)
+        seen = agent.observe(d, gripper, ee=rec.chunks[-1]["ee_after"])
         if seen.look is not None:
             _record_look(rec, step, seen.look, seen.keypoints, world)
         if seen.event is not None:

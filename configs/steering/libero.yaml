@@ -13,6 +13,24 @@
 # - num_steps 10 (Table 2: 50): a chunk stays under a second on one CPU core.
 # - fk_tau 0.003 m^2 and the Schmitt thresholds 0.95 / 0.85: the tabletop's reasons (rewards in
 #   m^2; a normalized progress of 0.8 is still centimetres from a grasp).
+# - held_opening 0 (the tabletop: 0.25): the Panda's fingers on a bowl's ~5 mm rim read an
+#   opening of 0.01-0.03, the same as fingers closed on nothing (traced: libero_spatial_swap/0
+#   init 30 read 0.17 mid-grasp and 0.01-0.03 carrying the bowl), so a closed gripper counts as
+#   holding: the tabletop's threshold took every rim grasp for a miss, reopened the fingers and
+#   dropped the bowl. A missed grasp then shows as a stage reward that stays low, not from the
+#   fingers.
+# - track_held (not in the paper): the hand pinches a bowl's rim ~5 cm from its centre, so a place
+#   program aimed at the hand put the bowl's centre 5 cm beside the plate (traced: libero_spatial/0
+#   init 30 released over the plate, not On it); scoring the held bowl's path places its centre.
+# - release_open 0.9 (not in the paper): the policies learned to let go where the demos' plates
+#   were; under swap the steered arm carried the bowl over the moved plate and hovered there,
+#   closed, for 100+ steps (libero_spatial_swap/0 init 31). On the last stage at 95% progress the
+#   grasp-hold reward turns to opening the gripper.
+# - controller offset 0.97 (tabletop 0.9, Table 2 0.8): at 0.9 the adaptive weight halved lambda
+#   once the place stage was ~90% done, the policy drifted back towards where its demos' plate
+#   was and released the bowl ~4 cm beside the moved plate (libero_spatial_swap/0 init 31).
+#   With 0.97 / release 0.95, tuning episodes init 30-32 of libero_spatial/0: 3 / 6 against 2 / 6
+#   (none + swap); a small sample, chosen on the trace, not on the count.
 steering:
   batch_size: 20          # sample batch size B (Table 2)
   num_steps: 10           # denoising / sampling steps (Table 2: 50)
@@ -31,6 +49,9 @@ steering:
   flow_noise: 1.0         # flow policies: the stochastic sampler, as on the tabletop
 controller:
   slope: 25.0             # sigmoid adaptive slope (Eq. 8; Table 2)
-  offset: 0.9             # sigmoid adaptive offset (Table 2: 0.8)
+  offset: 0.97            # sigmoid adaptive offset (Table 2: 0.8; see above)
   r_high: 0.95            # upper switching threshold (Eq. 9; Table 2: 0.8)
   r_low: 0.85             # lower switching threshold (Table 2: 0.6)
+  held_opening: 0.0       # a closed gripper holds the bowl (see above)
+  track_held: true        # place stages score the held bowl's path (see above)
+  release_open: 0.95      # let go over the goal at 95% progress of the last stage (see above)

@@ -37,8 +37,9 @@ The two tabletop programs, as compiled from their specs:
 Stage queries are answered from the request: ``reward_low`` -> reinforce the stage;
 ``reward_high`` on a grasp stage -> keep it with guidance off (the policy closes the gripper);
 ``reward_high`` elsewhere -> advance if a next stage exists, else guidance off;
-gripper closed on a grasp stage -> advance, unless the measured finger opening is below
-``EMPTY_GRIP_OPENING`` (the fingers met each other, not the object: the grasp missed) -> stay on
+gripper closed on a grasp stage -> advance, unless the measured finger opening is below the
+request's ``held_opening`` (default ``EMPTY_GRIP_OPENING``; the fingers met each other, not the
+object: the grasp missed) -> stay on
 the stage and keep steering; ``object_lost`` (the closed fingers came together on a later
 stage) -> reinforce the latest grasp stage; in both cases the controller then opens the gripper
 for a new grasp. Gripper opened on the last (placing) stage -> done, guidance off.
@@ -80,8 +81,9 @@ def decide_stage(request: StageRequest) -> tuple[int, bool, str, str]:
     s, n = request.current_stage, request.num_stages
     grasp = bool(_GRASP_WORDS.search(request.stages[s - 1]))
     has_next = s < n
+    held = EMPTY_GRIP_OPENING if request.held_opening is None else request.held_opening
     missed = (grasp and bool(request.gripper_closed) and request.gripper_opening is not None
-              and request.gripper_opening < EMPTY_GRIP_OPENING)
+              and request.gripper_opening < held)
     if request.trigger == "reward_low":
         return s, True, "reinforce", f"the reward of stage {s} dropped; steer toward its target again"
     if request.trigger == "object_lost":

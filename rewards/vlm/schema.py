@@ -43,6 +43,10 @@ class RewardRequest:
     centres: {object name: (3,) world metres} estimated object centres (perception's
         ``Keypoints.centres``: keypoints lie on seen surfaces, a centre inside the object);
         empty when unknown. Every name must label a keypoint.
+    extents: {object name: (3,) metres} the size of each object where seen end to end
+        (perception's ``Keypoints.extents``); empty when unknown. It is not shown to the model:
+        compiling a typed spec reads it (a grasp of an object wider than the hand pinches its
+        rim, ``rewards.vlm.spec``).
     """
 
     instruction: str
@@ -51,6 +55,7 @@ class RewardRequest:
     annotated_image: np.ndarray | None = None
     horizon: int = 16
     centres: dict[str, list[float]] = field(default_factory=dict)
+    extents: dict[str, list[float]] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if not isinstance(self.instruction, str) or not self.instruction.strip():
@@ -69,16 +74,21 @@ class RewardRequest:
             raise ValueError(f"RewardRequest.horizon must be >= 2, got {self.horizon}")
         self.horizon = int(self.horizon)
         self.annotated_image = check_image(self.annotated_image, "RewardRequest.annotated_image")
-        centres = {}
-        for name, c in dict(self.centres).items():
+        self.centres = self._per_object("centres", self.centres)
+        self.extents = self._per_object("extents", self.extents)
+
+    def _per_object(self, what: str, values) -> dict[str, list[float]]:
+        """``{name: 3 finite floats}`` for objects that label a keypoint; ValueError otherwise."""
+        out = {}
+        for name, c in dict(values).items():
             c = np.asarray(_to_numpy(c), dtype=np.float64)
             if c.shape != (3,) or not np.isfinite(c).all():
-                raise ValueError(f"RewardRequest.centres[{name!r}] must be 3 finite numbers, got {c.tolist()}")
+                raise ValueError(f"RewardRequest.{what}[{name!r}] must be 3 finite numbers, got {c.tolist()}")
             if name not in self.labels:
-                raise ValueError(f"RewardRequest.centres names {name!r}, which labels no keypoint; "
+                raise ValueError(f"RewardRequest.{what} names {name!r}, which labels no keypoint; "
                                  f"the objects are {sorted(set(self.labels))}")
-            centres[str(name)] = c.tolist()
-        self.centres = centres
+            out[str(name)] = c.tolist()
+        return out
 
     @property
     def num_keypoints(self) -> int:
@@ -123,6 +133,9 @@ class StageRequest:
     gripper_closed: the gripper state after the trigger (True closed), or None if unknown.
     gripper_opening: the measured finger opening after the trigger in [0, 1] (0 shut .. 1 wide
         open), or None: closed fingers that hold an object stay apart by its width.
+    held_opening: the opening at or above which closed fingers hold something on this robot
+        (the controller's ``held_opening``), or None if unknown; 0 = the fingers cannot tell
+        (a thin rim reads like nothing). Not shown in the prompt: the mock reads it.
     labels: (K,) keypoint object names for the prompt's keypoint list, or None.
     initial_image, current_image: (H, W, 3) uint8 images (the first annotated), or None.
     """
@@ -137,6 +150,7 @@ class StageRequest:
     labels: list[str] | None = None
     initial_image: np.ndarray | None = None
     current_image: np.ndarray | None = None
+    held_opening: float | None = None
 
     def __post_init__(self) -> None:
         self.stages = [str(s) for s in self.stages]

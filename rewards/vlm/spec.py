@@ -49,6 +49,9 @@ LIFT_M = 0.10  # lift: height above the grasp point
 PUSH_M = 0.10  # push / articulate: default travel
 PRESS_M = 0.02  # press: default depth below the top
 PRESS_HOVER_M = 0.05  # press: start this far above the top
+HAND_SPAN_M = 0.08  # widest object the open hand closes around; wider ones are pinched at the rim
+RIM_INSET_M = 0.002  # rim grasp: fingers this far inside the object's seen horizontal edge
+RIM_PINCH_M = 0.018  # rim grasp: grasp point this far below the object's top
 
 POSITIONAL = ("reach", "grasp", "lift", "carry_over", "place", "push", "articulate", "press")
 GRIPPER = ("release", "keep_open", "keep_closed")
@@ -239,6 +242,21 @@ _GRASP = """\
     reward{s} = -(({xy_weight:.1f} * xy_dist{s} ** 2 + z_dist{s} ** 2) * weights{s}).sum(dim=1)
 """
 
+# an object wider than the hand: the grasp point is anywhere on the rim circle, so the horizontal
+# error is the distance to that circle and the frozen policy keeps its own choice of rim point
+_RIM_GRASP = """\
+    target_idx{s} = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
+    centre{s} = keypoints[target_idx{s}].mean(dim=0){offset}
+    from_centre{s} = torch.norm(action_sequence[..., :2] - centre{s}[:2], dim=-1)
+    ring_dist{s} = torch.abs(from_centre{s} - {radius:.3f})
+    # height target: {lift:.3f} m above the pinch point ({drop:.3f} m from the centre's height)
+    # until the gripper is within {funnel:.3f} m of the rim circle horizontally, then down (gated
+    # on a detached distance, as the centre grasp)
+    over{s} = torch.clamp(ring_dist{s}.detach() / {funnel:.3f}, max=1.0) ** 2
+    z_dist{s} = torch.abs(action_sequence[..., 2] - (centre{s}[2] + {drop:.3f} + {lift:.3f} * over{s}))
+    reward{s} = -(({xy_weight:.1f} * ring_dist{s} ** 2 + z_dist{s} ** 2) * weights{s}).sum(dim=1)
+"""
+
 _PLACE = """\
     dest_idx{s} = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
     dest_center{s} = keypoints[dest_idx{s}].mean(dim=0){offset}
@@ -296,6 +314,15 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
             f"pull the trajectory to the centre of the {name}"
     if kind == "grasp":
         grasp_centre, offset = _centre_offset(kp, idx, centre_of)
+        extent = request.extents.get(term["object"]) if centre_of is not None else None
+        if extent is not None and max(extent[0], extent[1]) > HAND_SPAN_M:
+            radius = max(extent[0], extent[1]) / 2 - RIM_INSET_M
+            drop = extent[2] / 2 - RIM_PINCH_M  # the pinch point below the top, from the centre
+            lift = RIM_PINCH_M + APPROACH_M
+            return weights + _RIM_GRASP.format(idx=idx, offset=offset, radius=radius, drop=drop,
+                                               lift=lift, funnel=FUNNEL_M,
+                                               xy_weight=funnel_xy_weight(lift), s=s), \
+                f"grasp: the {name} is wider than the hand, pinch its rim"
         lift = float(kp[idx, 2].max()) - grasp_centre[2] + APPROACH_M
         return weights + _GRASP.format(idx=idx, offset=offset, lift=lift, funnel=FUNNEL_M,
                                        xy_weight=funnel_xy_weight(lift), s=s), \

@@ -107,9 +107,10 @@ def test_vls_perceive_writes_its_files_and_the_scene_rebuilds(tmp_path, capsys):
     assert {"keypoints.json", "annotated.png", "scene.xml", "state.json", "config.yaml"} <= {
         p.name for p in out.iterdir()}
     doc = json.loads((out / "keypoints.json").read_text())
-    assert set(doc) == {"keypoints", "labels", "pixels", "objects", "centres"}
-    assert set(doc["labels"]) == set(doc["objects"]) == set(doc["centres"]) == {
+    assert set(doc) == {"keypoints", "labels", "pixels", "objects", "centres", "extents"}
+    assert set(doc["labels"]) == set(doc["objects"]) == set(doc["centres"]) == set(doc["extents"]) == {
         "red cube", "green cube", "blue cube"}
+    assert all(0.02 < max(e[:2]) < 0.08 for e in doc["extents"].values())  # cubes fit the hand
     assert "red cube" in capsys.readouterr().out
     # scene.xml + state.json rebuild the scene: object bodies land where the env had them
     env = sim.make_env("touch_cube", "position", seed=3)

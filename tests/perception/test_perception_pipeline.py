@@ -83,10 +83,11 @@ def test_pixels_project_back_to_the_keypoints(scene):
 
 def test_to_json_document(scene):
     doc = _run(scene).to_json()
-    assert set(doc) == {"keypoints", "labels", "pixels", "objects", "centres"}
+    assert set(doc) == {"keypoints", "labels", "pixels", "objects", "centres", "extents"}
     assert len(doc["keypoints"]) == len(doc["labels"]) == len(doc["pixels"])
     assert doc["objects"] == {"red cube": "red cube", "blue cube": "blue cube", "green plate": "green plate"}
-    assert set(doc["centres"]) == set(doc["objects"]) and all(len(c) == 3 for c in doc["centres"].values())
+    for key in ("centres", "extents"):
+        assert set(doc[key]) == set(doc["objects"]) and all(len(c) == 3 for c in doc[key].values())
 
 
 def test_nan_depth_pixels_are_skipped(scene):

@@ -235,9 +235,9 @@ def test_unsupported_instructions_fail_clearly(text, says):
 
 
 def stage(trigger, current, stages=("Move the gripper to grasp the red cube", "Carry the red cube onto the plate"),
-          closed=None, reward=0.5, opening=None):
+          closed=None, reward=0.5, opening=None, held=None):
     return StageRequest("put the red cube on the green plate", list(stages), current, trigger, reward,
-                        gripper_closed=closed, gripper_opening=opening)
+                        gripper_closed=closed, gripper_opening=opening, held_opening=held)
 
 
 @pytest.mark.parametrize("req, expected", [
@@ -247,6 +247,8 @@ def stage(trigger, current, stages=("Move the gripper to grasp the red cube", "C
     (stage("gripper", 1, closed=True), ("advance", 2, True, False)),
     (stage("gripper", 1, closed=True, opening=0.48), ("advance", 2, True, False)),  # holds the cube
     (stage("gripper", 1, closed=True, opening=0.02), ("reinforce", 1, True, False)),  # closed on nothing
+    (stage("gripper", 1, closed=True, opening=0.02, held=0.0), ("advance", 2, True, False)),  # a thin rim
+    (stage("gripper", 1, closed=True, opening=0.3, held=0.4), ("reinforce", 1, True, False)),
     (stage("reward_high", 1, closed=True, opening=0.02, reward=0.9), ("maintain", 1, True, False)),
     (stage("reward_high", 1, closed=False, opening=1.0, reward=0.9), ("maintain", 1, False, False)),
     (stage("gripper", 1, closed=False), ("maintain", 1, True, False)),

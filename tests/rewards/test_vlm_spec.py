@@ -174,3 +174,30 @@ def test_specs_that_stay_invalid_end_in_reward_generation_failed():
     vlm = Scripted(VLMConfig(backend="mock", answer="spec", max_repairs=2), ["no json here", '{"stages": 3}'])
     with pytest.raises(RewardGenerationFailed, match="try 1: spec: the reply holds no JSON object"):
         vlm.generate_rewards(RewardRequest("touch the red cube", KP, LABELS, None, 16))
+
+
+def test_a_grasp_of_an_object_wider_than_the_hand_pinches_its_rim():
+    """A bowl 10 cm across (perceived extent): the grasp reward is highest anywhere on the rim
+    circle at the pinch height, lower at the bowl's centre; a cube keeps the centre grasp."""
+    from rewards.vlm.spec import HAND_SPAN_M, RIM_INSET_M, RIM_PINCH_M
+
+    bowl_c = [0.4, 0.3, 0.03]
+    kp = KP + [[0.4, 0.35, 0.05], [0.36, 0.28, 0.05], [0.44, 0.28, 0.05]]
+    labels = LABELS + ["bowl"] * 3
+    req = RewardRequest("x", kp, labels, None, 16, {"bowl": bowl_c, "red cube": [0.5, -0.15, 0.02]},
+                        extents={"bowl": [0.1, 0.1, 0.04], "red cube": [0.04, 0.04, 0.04]})
+    grasp = lambda name: {"stages": [{"description": "x", "terms": [{"type": "grasp", "object": name}]}]}  # noqa: E731
+    source = compile_spec(grasp("bowl"), req)
+    assert "ring_dist" in source and 0.1 > HAND_SPAN_M
+    assert "ring_dist" not in compile_spec(grasp("red cube"), req)
+    prog = compile_program(source, num_keypoints=len(kp), horizon=16)
+    r = 0.05 - RIM_INSET_M
+    z = bowl_c[2] + 0.02 - RIM_PINCH_M
+    angles = torch.linspace(0, 6.0, 5, dtype=torch.float64)
+    on_rim = torch.stack([bowl_c[0] + r * torch.cos(angles), bowl_c[1] + r * torch.sin(angles),
+                          torch.full_like(angles, z)], -1)[:, None].expand(5, 16, 3)
+    centre = torch.tensor([bowl_c[0], bowl_c[1], z], dtype=torch.float64).expand(1, 16, 3)
+    kp_t = torch.tensor(kp, dtype=torch.float64)
+    rim_r, centre_r = prog.reward(1, kp_t, on_rim), prog.reward(1, kp_t, centre)
+    assert torch.allclose(rim_r, torch.zeros(5, dtype=torch.float64), atol=1e-6)
+    assert float(centre_r) < -1e-3

@@ -249,3 +249,36 @@ def test_decisions_from_rewards_vlm_or_dicts():
         as_decision({"guidance_on": True})
     with pytest.raises(ValueError):
         ControllerConfig(r_low=0.9, r_high=0.8)
+
+
+def test_release_open_lets_a_held_object_go_on_the_last_stage_near_its_goal():
+    from vls.agent import grasp_hold_for
+    from vls.steering import SteeringConfig
+
+    steering = SteeringConfig(grasp_hold=0.05)
+    cfg = ControllerConfig(release_open=0.9, held_opening=0.0, gripper_trigger=False,
+                           r_high=0.99, r_low=0.01)
+    c = StageController(cfg, num_stages=2)
+    c.observe(-0.1, gripper=0.02)              # stage 1, closed on a rim: held
+    assert not c.release and grasp_hold_for(steering, c) == (0.05, "closed")
+    c._switch(2)
+    c.observe(-0.1, gripper=0.02)              # the place stage starts: progress 0
+    assert c.keep_closed and not c.release
+    c.observe(-0.005, gripper=0.02)            # 95% of the way: let go
+    assert c.release and grasp_hold_for(steering, c) == (0.05, "open")
+    off = StageController(ControllerConfig(held_opening=0.0, gripper_trigger=False), num_stages=1)
+    off.observe(-0.1, gripper=0.02)
+    off.observe(-0.005, gripper=0.02)
+    assert not off.release                     # default: the policy releases when it will
+
+
+def test_held_offset_is_the_nearest_centre_from_the_hand_within_reach():
+    import numpy as np
+
+    from vls.agent import HELD_RADIUS_M, held_offset
+
+    ee = np.array([0.1, 0.2, 1.0])
+    centres = {"bowl": np.array([0.1, 0.245, 0.99]), "plate": np.array([0.3, 0.2, 0.9])}
+    np.testing.assert_allclose(held_offset(centres, ee), [0.0, 0.045, -0.01])
+    far = {"plate": ee + np.array([HELD_RADIUS_M + 0.01, 0.0, 0.0])}
+    assert not held_offset(far, ee).any() and not held_offset({}, ee).any()
