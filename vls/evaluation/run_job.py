@@ -61,4 +61,4 @@ def run_episode_job(job: EpisodeJob, episode_dir: Path | None) -> dict[str, Any]
     if episode_dir is not None:
         save_episode(result, episode_dir, record=cfg.record)
     rec = result.record
-    return {k: rec[k] for k in SUMMARY_KEYS} | {k: rec[k] for k in ("steered", "unsteered", "notes")}
+    return {k: rec[k] for k in SUMMARY_KEYS} | {k: rec[k] for k in ("steered", "unsteered", "notes", "wait_share")}
