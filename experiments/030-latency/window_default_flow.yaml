@@ -1,0 +1,14 @@
+# Guidance and FK only on the last half of the denoising steps (window) against the default
+# schedule (default), paired by seed: vls, flow, touch_cube and place_cube, all four conditions,
+# seeds 1000-1009.
+#   vls eval --suite experiments/030-latency/window_default_flow.yaml --workers 2 --out outputs/window_default_flow
+name: window_default_flow
+tasks:
+  - {task: touch_cube, instructions: ["touch the red cube"]}
+  - {task: place_cube, instructions: ["put the red cube on the green plate"]}
+perturbations: [none, position, distractor, swap]
+methods: [vls]
+policies: [flow]
+episodes: 10
+seed: 1000
+overrides: []
