@@ -271,14 +271,12 @@ class SteeredAgent:
         if program is not None:
             kp_t = self.kp_t
 
-            if self.held_offset is None:
-                def reward_fn(traj):
-                    return program.reward(score_stage, kp_t, traj)
-            else:  # the held object's path (ControllerConfig.track_held)
-                shift = torch.as_tensor(self.held_offset, dtype=torch.float32, device=self.device)
+            # the held object's path (ControllerConfig.track_held), else the hand's
+            shift = (None if self.held_offset is None else
+                     torch.as_tensor(self.held_offset, dtype=torch.float32, device=self.device))
 
-                def reward_fn(traj):
-                    return program.reward(score_stage, kp_t, traj + shift.to(traj.dtype))
+            def reward_fn(traj):
+                return program.reward(score_stage, kp_t, traj if shift is None else traj + shift.to(traj.dtype))
             if hold > 0:
                 sp = self.space
                 action_reward = grasp_hold_reward(hold, hold_goal, index=sp.gripper_index,

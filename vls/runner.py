@@ -82,6 +82,15 @@ def world_options(cfg: RunConfig) -> dict[str, Any]:
     return {} if section is None else {"config": section}
 
 
+def open_world(cfg: RunConfig, seed: int):
+    """The reset world of episode ``seed`` of ``cfg`` (task, perturbation, instruction, targets
+    and the world's own options)."""
+    from sim import make_world
+
+    return make_world(cfg.task, cfg.perturbation, seed, instruction=cfg.instruction,
+                      targets=cfg.targets or None, **world_options(cfg))
+
+
 def with_world_workspace(cfg: RunConfig, world) -> RunConfig:
     """``cfg`` with perception's workspace box set to the world's, unless the user set one (a
     box other than the default); resolved before the episode is recorded, so replay keeps it."""
@@ -135,13 +144,11 @@ def run_episode(cfg: RunConfig, seed: int, parts: Parts | None = None) -> Episod
     """
     import torch
 
-    from sim import make_world
     from vls.recording import EpisodeRecorder
 
     parts = parts or parts_for(cfg)
     torch.set_num_threads(cfg.threads)
-    world = make_world(cfg.task, cfg.perturbation, seed, instruction=cfg.instruction,
-                       targets=cfg.targets or None, **world_options(cfg))
+    world = open_world(cfg, seed)
     try:
         return _drive(cfg, seed, parts, world, EpisodeRecorder)
     finally:
@@ -255,11 +262,10 @@ class _Waits:
     counted."""
 
     def __init__(self, control_dt: float, overlap: int) -> None:
-        self.dt, self.overlap, self.steps, self.first = float(control_dt), int(overlap), 0, True
+        self.dt, self.overlap, self.steps = float(control_dt), int(overlap), 0
 
     def add(self, d: ChunkDecision) -> None:
-        if self.first:
-            self.first = False
+        if d.index == 0:
             return
         needed = math.ceil(d.ms / 1000.0 / self.dt)
         self.steps += max(0, needed - (self.overlap if d.start else 0))

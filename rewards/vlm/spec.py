@@ -315,8 +315,9 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
     if kind == "grasp":
         grasp_centre, offset = _centre_offset(kp, idx, centre_of)
         extent = request.extents.get(term["object"]) if centre_of is not None else None
-        if extent is not None and max(extent[0], extent[1]) > HAND_SPAN_M:
-            radius = max(extent[0], extent[1]) / 2 - RIM_INSET_M
+        width = None if extent is None else max(extent[0], extent[1])
+        if width is not None and width > HAND_SPAN_M:
+            radius = width / 2 - RIM_INSET_M
             drop = extent[2] / 2 - RIM_PINCH_M  # the pinch point below the top, from the centre
             lift = RIM_PINCH_M + APPROACH_M
             return weights + _RIM_GRASP.format(idx=idx, offset=offset, radius=radius, drop=drop,

@@ -1,7 +1,7 @@
 """The LIBERO world behind the world seam: names, masks vs render, delta scale, success wiring.
 
-Needs the benchmark (``make setup`` installs it). Without it these tests skip locally and fail
-under CI=true, where LIBERO must be installed. One world (libero_spatial/0) is built per module
+Needs the benchmark (``make setup`` / ``make test`` install it); without it these tests fail with
+the install command, they do not skip. One world (libero_spatial/0) is built per module
 (~10-20 s on 2 cores); the full expert episode is slow-marked.
 """
 
@@ -13,23 +13,12 @@ import mujoco
 import numpy as np
 import pytest
 
-from sim.libero import PERTURBATIONS, parse_task
-
-
-def _require_libero():
-    from sim.libero import require_libero
-
-    try:
-        require_libero()
-    except ImportError as err:
-        if os.environ.get("CI", "").lower() == "true":
-            pytest.fail(f"LIBERO must be installed in CI: {err}")
-        pytest.skip(str(err))
+from sim.libero import PERTURBATIONS, parse_task, require_libero
 
 
 @pytest.fixture(scope="module")
 def world():
-    _require_libero()
+    require_libero()  # not installed: an ImportError naming the install command
     os.environ.setdefault("MUJOCO_GL", "egl")
     from sim.libero import factory
 
@@ -50,7 +39,7 @@ def test_task_names_parse_without_libero():
 
 
 def test_registry_lists_tasks_and_builds_lazily():
-    _require_libero()
+    require_libero()  # not installed: an ImportError naming the install command
     import sim.libero as lib
     from sim.world import WORLDS, world_for
 
@@ -211,7 +200,7 @@ def test_expert_demo_writes_the_project_layout(world, tmp_path):
 
 
 def test_vls_demos_reads_a_libero_task_or_suite(capsys):
-    _require_libero()
+    require_libero()  # not installed: an ImportError naming the install command
     from vls.cli import main
 
     assert main(["demos", "--task", "libero_spatial", "--episodes", "2", "--print-config"]) == 0
@@ -223,7 +212,7 @@ def test_vls_demos_reads_a_libero_task_or_suite(capsys):
 
 @pytest.mark.slow
 def test_vls_demos_records_a_libero_task(tmp_path, capsys):
-    _require_libero()
+    require_libero()  # not installed: an ImportError naming the install command
     from vls.cli import main
 
     out = tmp_path / "demos"

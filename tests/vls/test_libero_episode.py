@@ -1,12 +1,12 @@
 """A LIBERO episode through the one agent: the world seam, perception on LIBERO renders, the mock
 planner grounding the instruction's bowl, EE-delta steering, and an exact offline replay.
-Slow (a LIBERO scene loads in seconds); fails rather than skips under CI=true."""
-
-import os
+Slow (a LIBERO scene loads in seconds); fails, not skips, where LIBERO is missing (`make test`
+installs it)."""
 
 import pytest
 import torch
 
+from sim.libero import require_libero
 from vls.policies import PolicyConfig, make_policy, save_checkpoint
 from vls.replay import replay_episode
 from vls.run_config import build_run_config
@@ -15,12 +15,7 @@ from vls.runner import run_episodes
 
 @pytest.mark.slow
 def test_a_libero_episode_is_steered_recorded_and_replayed_exactly(tmp_path):
-    try:
-        import libero.libero  # noqa: F401
-    except ImportError:
-        if os.environ.get("CI") == "true":
-            raise
-        pytest.skip("LIBERO is not installed here: make setup installs it")
+    require_libero()  # not installed: an ImportError naming the install command, not a skip
     torch.manual_seed(0)
     policy = make_policy(PolicyConfig(down_dims=[16, 32], obs_hidden=32, cond_dim=32, time_embed_dim=16,
                                       action_dim=7, max_objects=8, n_action_steps=8))

@@ -54,20 +54,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def libero_tasks(task: str | None) -> list[str] | None:
     """The LIBERO tasks ``--task`` names (a task, or every task of a suite); None for others."""
-    from sim.libero import SUITES
+    from sim.libero import SUITES, tasks
 
-    if not task or task.split("/")[0] not in SUITES:
+    suite = (task or "").split("/")[0]
+    if suite not in SUITES:
         return None
-    from sim.libero import tasks
-
-    known = tasks()
-    if "/" in task:
-        if task not in known:
-            suite = task.split("/")[0]
-            raise ValueError(f"unknown task {task!r}; {suite} has "
-                             f"{[t for t in known if t.startswith(suite + '/')]}")
-        return [task]
-    return [t for t in known if t.split("/")[0] == task]
+    in_suite = [t for t in tasks() if t.startswith(suite + "/")]
+    if "/" not in task:
+        return in_suite
+    if task not in in_suite:
+        raise ValueError(f"unknown task {task!r}; {suite} has {in_suite}")
+    return [task]
 
 
 def resolve_config(args: argparse.Namespace):

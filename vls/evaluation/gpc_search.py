@@ -36,14 +36,12 @@ def first_chunks_reward(cfg, seed: int, chunks: int) -> float:
     itself steers nothing)."""
     import torch
 
-    from sim import make_world
     from vls.agent import SteeredAgent
     from vls.run_config import chunk_seed
-    from vls.runner import look_at, parts_for, with_world_workspace, world_options
+    from vls.runner import look_at, open_world, parts_for, with_world_workspace
 
     parts = parts_for(cfg)
-    world = make_world(cfg.task, cfg.perturbation, seed, instruction=cfg.instruction,
-                       targets=cfg.targets or None, **world_options(cfg))
+    world = open_world(cfg, seed)
     try:
         cfg = with_world_workspace(cfg, world)
         agent = SteeredAgent(cfg, parts.policy, parts.vlm, world.action_space, device=parts.device,
@@ -92,17 +90,15 @@ def main(argv: list[str] | None = None) -> int:
     rows: dict[float, dict] = {}
 
     def score(w: float) -> float:
+        weighted = [f"task={args.task}", f"perturbation={args.perturbation}", f"method={args.method}",
+                    f"methods.gpc.weight={w}", "video.enabled=false"]
         if args.score == "reward":
-            cfg = build_run_config(None, [f"task={args.task}", f"perturbation={args.perturbation}",
-                                          f"method={args.method}", f"methods.gpc.weight={w}",
-                                          "video.enabled=false", *args.overrides])
+            cfg = build_run_config(None, weighted + args.overrides)
             per_seed = [first_chunks_reward(cfg, args.seed + i, args.chunks) for i in range(args.episodes)]
             rows[w] = {"reward": per_seed, "n": len(per_seed)}
             return sum(per_seed) / len(per_seed)
-        cfg = build_run_config(None, [f"task={args.task}", f"perturbation={args.perturbation}",
-                                      f"method={args.method}", f"methods.gpc.weight={w}",
-                                      f"episodes={args.episodes}", f"seed={args.seed}", "record=false",
-                                      "video.enabled=false", *args.overrides])
+        cfg = build_run_config(None, weighted + [f"episodes={args.episodes}", f"seed={args.seed}",
+                                                 "record=false", *args.overrides])
         summary = run_episodes(cfg, out / f"w{w:.2f}", progress=False)
         eps = summary["episodes"]
         judged = [bool(e["success"]) if args.score == "success" else valid(e) for e in eps]

@@ -278,7 +278,7 @@ class FlowSchedule:
         """``t·a + (1-t)·ε`` drawn with ``generator``; ``a`` itself at ``t = 1``."""
         if t >= 1:
             return x1
-        return t * x1 + (1 - t) * _randn_like(x1, generator)
+        return FlowSchedule.interpolate(x1, _randn_like(x1, generator), t)
 
     @staticmethod
     def renoise(
