@@ -52,11 +52,20 @@
 #   M = 4 on the first 20% instead placed 0 / 4, on the first step 2 / 4, M = 2 everywhere 2 / 4
 #   (the default 3 / 4). Small samples; swap not re-measured. The flow policies run
 #   M = 1, which a window does not change (identical chunks). `vls-mcmc-all` is the old schedule.
+# - guidance_window / fk_window [0.5, 1.0] (the paper: every step): reward gradients and FK
+#   reweighting only on the last half of the denoising steps, where the clean estimate the
+#   reward scores is settled: the steered chunk costs 1.9x the unsteered one instead of 2.1x,
+#   guidance without MCMC 1.16x instead of 1.32x (experiments/030-latency). Paired by seed, vls,
+#   both tasks, both policies, all four conditions, seeds 1000-1019 (320 episodes): 297 against
+#   303 successes with every step guided, 3 against 9 discordant pairs (sign test p = 0.15),
+#   every loss in an out-of-distribution cell.
 steering:
   batch_size: 20          # sample batch size B (Table 2)
   num_steps: 10           # DDIM steps (Table 2: 100; 10 keeps a chunk ~0.5 s on one CPU core)
   mcmc_steps: null        # MCMC refinement: null = the paper's 4 (diffusion) / 1 (flow)
   mcmc_window: [0.8, 1.0] # ... on the last 20% of the denoising steps only (see below)
+  guidance_window: [0.5, 1.0]  # reward gradients on the last half of the steps (see below)
+  fk_window: [0.5, 1.0]   # FK reweighting / resampling on the last half too (see below)
   lambda_max: 10000.0     # max guidance scale, for rewards in m^2 (Table 2: 100)
   guidance_clip: 1.0      # RMS bound of the guidance correction per element (epsilon units)
   score_on: x0_direct     # reward on the clean estimate, network output held constant

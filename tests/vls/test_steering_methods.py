@@ -36,6 +36,14 @@ def test_each_ablation_removes_exactly_one_component():
         assert (diff_s, diff_c) == (ds, dc), name
 
 
+def test_guide_all_restores_guidance_and_fk_on_every_step_of_the_tabletop_preset():
+    s, c = load_preset("tabletop")
+    assert s.guidance_window == [0.5, 1.0] and s.fk_window == [0.5, 1.0]
+    ns, nc = resolve_method("vls-guide-all", s, c)
+    diff = {k: v for k, v in to_dict(ns).items() if to_dict(s)[k] != v}
+    assert diff == {"guidance_window": [0.0, 1.0], "fk_window": [0.0, 1.0]} and nc == c
+
+
 def test_no_hold_removes_only_the_grasp_hold_of_the_tabletop_preset():
     s, c = load_preset("tabletop")
     assert s.grasp_hold > 0

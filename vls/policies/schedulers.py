@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 from typing import ClassVar, Literal, Protocol, runtime_checkable
 
 import torch
@@ -89,9 +90,10 @@ class DiffusionSchedule:
         if self.num_train_steps < 1:
             raise ValueError(f"num_train_steps must be >= 1, got {self.num_train_steps}")
 
-    @property
+    @cached_property
     def alpha_bars(self) -> Tensor:
-        """(K+1,) float64 cumulative products, ``alpha_bars[0] = 1``."""
+        """(K+1,) float64 cumulative products, ``alpha_bars[0] = 1`` (computed once: every
+        sampler step reads it several times)."""
         K = self.num_train_steps
 
         def f(t: float) -> float:

@@ -100,18 +100,16 @@ def score_particles(
             return Scored(out, error=f"reward raised {type(exc).__name__}: {exc}")
         return _checked(out, r, None, B)
 
-    xg = x.detach().requires_grad_(True)
+    if score_on == "x0":   # the gradient runs through the network: x itself is the leaf
+        xg = x.detach().requires_grad_(True)
+        with torch.enable_grad(), record_function("steer/base_prediction"):
+            out = policy.model_output(xg, time, cond)
+            target = clean_estimate(policy, xg, out, time)
+    else:                  # "noisy" / "x0_direct": the scored chunk is the leaf, out a constant
+        out = base_prediction(policy, x, time, cond)
+        xg = target = (x if score_on == "noisy" else clean_estimate(policy, x, out, time)
+                       ).detach().requires_grad_(True)
     with torch.enable_grad():
-        if score_on == "noisy":
-            out = base_prediction(policy, x, time, cond)
-            target = xg
-        elif score_on == "x0_direct":
-            out = base_prediction(policy, x, time, cond)
-            target = clean_estimate(policy, xg, out, time)
-        else:
-            with record_function("steer/base_prediction"):
-                out = policy.model_output(xg, time, cond)
-            target = clean_estimate(policy, xg, out, time)
         try:
             with record_function("steer/reward"):
                 if task_space is None:
@@ -128,6 +126,8 @@ def score_particles(
                     g = None
         except Exception as exc:  # generated code may raise anything
             return Scored(out.detach(), error=f"reward raised {type(exc).__name__}: {exc}")
+    if score_on == "x0_direct" and g is not None:
+        g = through_estimate(policy, g, time)
     g = torch.zeros_like(x) if g is None else g
     return _checked(out.detach(), r.detach(), g.detach(), B)
 
@@ -161,6 +161,14 @@ def guidance_correction(
     (flow) with gradient ``grad (B, T, D)`` and scale ``scale`` (λ, or the RBF coefficient):
     ``scale · schedule.guidance_scale(time) · grad``."""
     return scale * policy.schedule.guidance_scale(time) * grad
+
+
+def through_estimate(policy: DenoisingPolicy, grad: Tensor, time: int | float) -> Tensor:
+    """A gradient ``grad (B, T, D)`` with respect to the clean estimate, taken back to ``x`` with
+    the network output held constant (``score_on="x0_direct"``): the estimate is affine in ``x``
+    with slope ``c·I`` (``1 / sqrt(ᾱ_k)`` for diffusion, 1 for flow), so the vector-Jacobian
+    product is the estimate of ``(grad, out = 0)`` -- no graph through the estimate needed."""
+    return clean_estimate(policy, grad, torch.zeros_like(grad), time)
 
 
 def clean_shift(policy: DenoisingPolicy, correction: Tensor, time: int | float) -> Tensor:

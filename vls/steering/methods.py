@@ -19,6 +19,7 @@ outside the training region need. Plug-ins add names with
 | ``vls-no-rbf`` | no repulsion |
 | ``vls-no-mcmc`` | one update per denoising step (M = 1) |
 | ``vls-mcmc-all`` | M inner updates on every denoising step (``mcmc_window = [0, 1]``, the paper's schedule; the tabletop preset's default runs them on the last 20% only) |
+| ``vls-guide-all`` | gradient guidance and FK on every denoising step (``guidance_window = fk_window = [0, 1]``, the paper's schedule; the tabletop preset's default guides on the last half only) |
 | ``vls-mcmc-early`` | M inner updates only in the first 20% of the denoising steps (``mcmc_window = [0, 0.2]``), one elsewhere |
 | ``vls-mcmc-late`` | M inner updates only in the last 20% of the denoising steps (``mcmc_window = [0.8, 1]``), one elsewhere |
 | ``vls-mcmc-2`` | two inner updates on every denoising step (``mcmc_steps = 2``) |
@@ -105,6 +106,11 @@ def _no_mcmc(s, c):
 @register_method("vls-mcmc-all")
 def _mcmc_all(s, c):
     return replace(s, mcmc_window=[0.0, 1.0], mcmc_schedule=None), c
+
+
+@register_method("vls-guide-all")
+def _guide_all(s, c):
+    return replace(s, guidance_window=[0.0, 1.0], fk_window=[0.0, 1.0]), c
 
 
 @register_method("vls-mcmc-early")

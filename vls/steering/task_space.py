@@ -33,8 +33,9 @@ class TaskSpaceStep:
     ``g̃`` is ``None`` when ``R`` is not a ``(B,)`` tensor. Exceptions of the reward program
     propagate (``score_particles`` reports them).
 
-    Needs an adapter with ``trajectory_and_jacobian`` and a ``policy.unnormalize`` that acts
-    element by element (the min-max normalizer does).
+    Needs an adapter with ``trajectory_and_jacobian`` and a ``policy.unnormalize`` that is
+    affine and acts element by element (the min-max normalizer is): its slope ``∂a/∂x`` is then
+    one constant, taken by autograd on the first call and reused.
     """
 
     def __init__(
@@ -48,23 +49,24 @@ class TaskSpaceStep:
             )
         self.policy, self.adapter, self.damping = policy, adapter, damping
         self.reward_fn, self.action_reward = reward_fn, action_reward
+        self._slope: Tensor | None = None
 
     def __call__(self, x: Tensor) -> tuple[Tensor, Tensor | None]:
+        actions = self.policy.unnormalize(x.detach())
+        traj, jac = self.adapter.trajectory_and_jacobian(actions)
         with torch.enable_grad():
-            xl = x.detach().requires_grad_(True)
-            actions = self.policy.unnormalize(xl)
-            traj, jac = self.adapter.trajectory_and_jacobian(actions.detach())
             traj.requires_grad_(True)
             r = self.reward_fn(traj)
             if not isinstance(r, Tensor) or tuple(r.shape) != (x.shape[0],):
                 return r, None
             g_p = _grad(r, traj)                                     # ∇_p R (B, T, 3)
-            (slope,) = torch.autograd.grad(actions.sum(), xl, retain_graph=True)  # ∂a/∂x
             plain = torch.zeros_like(x)
             if self.action_reward is not None:
-                extra = self.action_reward(actions)
+                xl = x.detach().requires_grad_(True)
+                extra = self.action_reward(self.policy.unnormalize(xl))
                 plain = _grad(extra, xl)
                 r = r + extra
+        slope = self.slope(x)                                        # ∂a/∂x
         n = jac.shape[-1]
         jac = jac * slope[..., None, :n]                             # (B, T, 3, n), per x
         jjt = jac @ jac.transpose(-1, -2)                            # (B, T, 3, 3)
@@ -74,6 +76,16 @@ class TaskSpaceStep:
         joints = (jac.transpose(-1, -2) @ pull)[..., 0]              # (B, T, n)
         step = plain + torch.cat([joints, torch.zeros_like(x[..., n:])], dim=-1)
         return r.detach(), step.detach()
+
+    def slope(self, x: Tensor) -> Tensor:
+        """``∂a/∂x`` of ``policy.unnormalize`` at a chunk shaped like ``x (B, T, D)``."""
+        s = self._slope
+        if s is None or s.shape != x.shape or s.dtype != x.dtype or s.device != x.device:
+            with torch.enable_grad():
+                xl = torch.zeros_like(x).requires_grad_(True)
+                (s,) = torch.autograd.grad(self.policy.unnormalize(xl).sum(), xl)
+            self._slope = s
+        return s
 
 
 def _grad(value: Tensor, wrt: Tensor) -> Tensor:
