@@ -125,16 +125,40 @@ def grasp_hold_for(steering, controller) -> tuple[float, str]:
 
 
 HELD_RADIUS_M = 0.12  # an object whose centre is this close to the hand can be the one it holds
+LEFT_BEHIND_RISE = 0.5  # a held object rises with the hand; one that rose less than this share did not
 
 
-def held_offset(centres: dict[str, np.ndarray], ee: np.ndarray) -> np.ndarray:
-    """``(3,)`` centre of the object nearest the hand ``ee (3,)`` minus the hand: where the held
-    object is relative to the hand; zeros when no centre lies within ``HELD_RADIUS_M``."""
-    if not centres:
-        return np.zeros(3)
-    nearest = min(centres.values(), key=lambda c: float(np.linalg.norm(np.asarray(c) - ee)))
-    offset = np.asarray(nearest, dtype=np.float64) - ee
-    return offset if float(np.linalg.norm(offset)) <= HELD_RADIUS_M else np.zeros(3)
+@dataclass
+class Held:
+    """The object a closed gripper holds, as the cameras saw it (``ControllerConfig.track_held``).
+
+    label: the object whose centre was nearest the hand at the grasp (None: none within
+    ``HELD_RADIUS_M``). offset: ``(3,)`` its centre minus the hand, m (zeros without a label).
+    grasp_ee, grasp_centre: ``(3,)`` the hand and the object's centre when the grasp was seen.
+    lift_checked: the lift check (``ControllerConfig.lift_check_m``) was done.
+    """
+
+    label: str | None
+    offset: np.ndarray
+    grasp_ee: np.ndarray
+    grasp_centre: np.ndarray | None
+    lift_checked: bool = False
+
+    @classmethod
+    def seen(cls, centres: dict[str, np.ndarray], ee: np.ndarray) -> Held:
+        """The object nearest the hand ``ee (3,)`` among ``centres`` {label: (3,)}, if in reach."""
+        near = {k: np.asarray(c, dtype=np.float64) for k, c in centres.items()
+                if float(np.linalg.norm(np.asarray(c) - ee)) <= HELD_RADIUS_M}
+        if not near:
+            return cls(None, np.zeros(3), ee.copy(), None)
+        label = min(near, key=lambda k: float(np.linalg.norm(near[k] - ee)))
+        return cls(label, near[label] - ee, ee.copy(), near[label])
+
+    def left_behind(self, centre: np.ndarray, ee: np.ndarray) -> bool:
+        """Whether the object, now at ``centre (3,)`` with the hand at ``ee (3,)``, rose less than
+        ``LEFT_BEHIND_RISE`` of the hand's rise since the grasp."""
+        rise = float(ee[2] - self.grasp_ee[2])
+        return float(centre[2] - self.grasp_centre[2]) < LEFT_BEHIND_RISE * rise
 
 
 def action_adapter(space: ActionSpace, device: str, kinematics: str = "batched"):
@@ -189,7 +213,7 @@ class SteeredAgent:
             raise ValueError(f"overlap_steps needs the steering sampler; method {cfg.method!r} "
                              "samples its own way")
         self.previous: ChunkDecision | None = None  # the chunk executing while the next is computed
-        self.held_offset: np.ndarray | None = None  # held object's centre - hand (track_held)
+        self.held: Held | None = None  # what the closed gripper holds (track_held)
         self.program = None
         self.controller = None
         self.kp: Keypoints | None = None
@@ -272,8 +296,8 @@ class SteeredAgent:
             kp_t = self.kp_t
 
             # the held object's path (ControllerConfig.track_held), else the hand's
-            shift = (None if self.held_offset is None else
-                     torch.as_tensor(self.held_offset, dtype=torch.float32, device=self.device))
+            shift = (None if self.held is None else
+                     torch.as_tensor(self.held.offset, dtype=torch.float32, device=self.device))
 
             def reward_fn(traj):
                 return program.reward(score_stage, kp_t, traj if shift is None else traj + shift.to(traj.dtype))
@@ -319,33 +343,65 @@ class SteeredAgent:
 
     def observe(self, decision: ChunkDecision, gripper: float, ee: np.ndarray | None = None) -> Observed:
         """Feed the executed chunk's reward and the gripper opening (0 closed .. 1 open) to the
-        controller; look again when a retried grasp starts, and (``track_held``) when a grasp
-        closes around an object, to measure its offset from the hand at ``ee (3,)``."""
+        controller, with the hand at ``ee (3,)``. The agent looks again (at most once per chunk)
+        when a retried grasp starts, and with ``track_held``: when a grasp closes, to take the
+        held object and its offset from the hand; and once the hand has lifted ``lift_check_m``,
+        to see whether the object rose with it (if not, the controller hears ``missed``)."""
         c = self.controller
         if c is None:
             return Observed()
         self._asked = None
+        out = Observed()
+        ee = None if ee is None else np.asarray(ee, dtype=np.float64)
+        missed = self._check_lift(out, ee) if c.holding and self.held is not None else False
         retrying = c.reopen
-        verdict = c.observe(decision.result.reward, gripper=gripper)
-        out = Observed(decision=verdict)
-        if self.cfg.reperceive_on_retry and c.reopen and not retrying:
-            out.look = self._look_again()
-            out.keypoints = self._perceive(out.look)
-            self.centres.update(out.keypoints.centres)
-            self.kp_t = self.followed_keypoints()
+        verdict = c.observe(decision.result.reward, gripper=gripper, missed=missed)
+        out.decision = verdict
+        if self.cfg.reperceive_on_retry and c.reopen and not retrying and out.look is None:
+            self._look(out, follow=True)
         if not c.holding:
-            self.held_offset = None
-        elif self.ctrl_cfg.track_held and self.held_offset is None and ee is not None:
-            out.look = self._look_again()
-            out.keypoints = self._perceive(out.look)
-            self.held_offset = held_offset(out.keypoints.centres, np.asarray(ee, dtype=np.float64))
-            logger.debug("holding: the held object's centre is %s m from the hand",
-                        np.round(self.held_offset, 3).tolist())
+            self.held = None
+        elif self.ctrl_cfg.track_held and self.held is None and ee is not None and out.look is None:
+            self.held = Held.seen(self._look(out).centres, ee)
+            logger.debug("holding %s: its centre is %s m from the hand", self.held.label,
+                         np.round(self.held.offset, 3).tolist())
         if verdict is not None:
             out.event = dict(c.trace[-1])
             if self._asked is not None:
                 out.event["image"] = self._asked
         return out
+
+    def _look(self, out: Observed, *, follow: bool = False) -> Keypoints:
+        """Look again into ``out``. ``follow``: the objects' latest centres (and the keypoints that
+        follow them) take what it saw -- for a new grasp, not while an object is carried (its
+        keypoints would rise with the hand and move the goals the programs derive from them)."""
+        out.look = self._look_again()
+        out.keypoints = self._perceive(out.look)
+        if follow:
+            self.centres.update(out.keypoints.centres)
+            self.kp_t = self.followed_keypoints()
+        return out.keypoints
+
+    def _check_lift(self, out: Observed, ee: np.ndarray | None) -> bool:
+        """The lift check (``ControllerConfig.lift_check_m``): True when the held object was seen
+        left behind by the lifted hand. Looks at most once per grasp."""
+        h, rise = self.held, self.ctrl_cfg.lift_check_m
+        if (rise is None or h.lift_checked or h.label is None or ee is None
+                or ee[2] - h.grasp_ee[2] < rise):
+            return False
+        h.lift_checked = True
+        centre = self._look(out).centres.get(h.label)
+        if centre is None:  # not seen (hidden by the hand): no verdict
+            return False
+        centre = np.asarray(centre, dtype=np.float64)
+        logger.debug("lift check: the hand rose %.3f m, %s %.3f m", ee[2] - h.grasp_ee[2], h.label,
+                     centre[2] - h.grasp_centre[2])
+        if h.left_behind(centre, ee):
+            logger.info("the lifted hand left %s behind: the grasp missed", h.label)
+            self.centres[h.label] = centre  # the new grasp goes where it lies now
+            self.kp_t = self.followed_keypoints()
+            return True
+        return False
 
     def followed_keypoints(self) -> torch.Tensor:
         """(K, 3): the first look's keypoints moved with each object's latest centre estimate."""

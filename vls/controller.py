@@ -31,7 +31,8 @@ Stage switching (Eq. 9 as a Schmitt trigger on ``ρ``, Appendix B.3): a latch th
 when ``ρ > r_high`` and back *low* only when ``ρ < r_low``; each flip is a trigger
 (``"reward_high"``, ``"reward_low"``), and so is every change of the gripper between open and
 closed (``"gripper"``), and so is a closed gripper whose fingers, apart around an object
-(opening ``≥ held_opening``), come together: the object slipped out (``"object_lost"``). On a
+(opening ``≥ held_opening``), come together, or whose object the cameras saw left behind
+(``observe(missed=True)``): the object slipped out or was never held (``"object_lost"``). On a
 trigger the ``stage_query`` callback (the VLM's stage-switch prompt)
 answers advance / maintain / reinforce and whether guidance stays on; at most
 ``max_vlm_queries`` are asked per episode. Without a callback, after the budget is spent, or
@@ -99,6 +100,11 @@ class ControllerConfig:
         nearest the hand and shifts every scored trajectory by (that centre - the hand) until
         the gripper opens (``vls.agent``). For grasps away from an object's centre (a bowl's
         rim) that place it by its centre. Off = the hand's path, as the paper.
+    lift_check_m: with ``track_held``, once the hand has risen this far (m) above where the
+        grasp closed, the agent looks once more: a held object rose with it; one whose centre
+        rose less than half as much was left behind, and the controller hears ``missed`` (an
+        ``object_lost`` trigger). For grasps the fingers cannot tell from nothing (a bowl's rim,
+        ``held_opening`` 0). None (default) = no such look.
     max_vlm_queries: stage queries per episode (the paper: 10).
     fallback: what decides a trigger when the VLM cannot be asked: "eq9" (see module docstring)
         or "maintain" (nothing changes).
@@ -117,6 +123,7 @@ class ControllerConfig:
     release_progress: float = 0.8
     release_open: float | None = None
     track_held: bool = False
+    lift_check_m: float | None = None
     max_vlm_queries: int = 10
     fallback: Literal["eq9", "maintain"] = "eq9"
 
@@ -137,6 +144,8 @@ class ControllerConfig:
                              f"{self.gripper_threshold}], got {self.held_opening}")
         if self.release_open is not None and not 0.0 <= self.release_open <= 1.0:
             raise ValueError(f"controller.release_open must be in [0, 1] or null, got {self.release_open}")
+        if self.lift_check_m is not None and self.lift_check_m <= 0:
+            raise ValueError(f"controller.lift_check_m must be > 0 m or null, got {self.lift_check_m}")
         if not 0.0 <= self.release_progress <= 1.0:
             raise ValueError(
                 f"controller.release_progress must be in [0, 1], got {self.release_progress}")
@@ -241,6 +250,7 @@ class StageController:
         self._latch = False  # Schmitt output (high) / single-threshold side (above)
         self._gripper_opening: float | None = None  # last observed gripper value
         self._reopen = False  # a missed grasp or lost object is being retried; see ``reopen``
+        self._empty = False  # the cameras saw the closed gripper hold nothing; see ``holding``
         self._progress: float | None = None
         self._chunks = 0
 
@@ -278,8 +288,9 @@ class StageController:
     @property
     def holding(self) -> bool:
         """The last observed gripper is closed around an object (opening in ``[held_opening,
-        gripper_threshold)``)."""
-        return bool(self._gripper_closed) and self._gripper_opening >= self.cfg.held_opening
+        gripper_threshold)``) and the cameras have not seen it hold nothing since it closed."""
+        return (bool(self._gripper_closed) and self._gripper_opening >= self.cfg.held_opening
+                and not self._empty)
 
     @property
     def release(self) -> bool:
@@ -297,7 +308,7 @@ class StageController:
         (*reinforce*) and the fingers are still shut on nothing. A frozen policy that closed its
         gripper tends to stay in its carrying mode and never opens it again by itself."""
         return (not self.done and self._reopen and bool(self._gripper_closed)
-                and self._gripper_opening < self.cfg.held_opening)
+                and (self._gripper_opening < self.cfg.held_opening or self._empty))
 
     @property
     def _gripper_closed(self) -> bool | None:
@@ -307,8 +318,10 @@ class StageController:
         return self._gripper_opening < self.cfg.gripper_threshold
 
     # -- feedback after a chunk -----------------------------------------------------------------
-    def observe(self, reward: float | None, gripper: float | None = None) -> StageDecision | None:
-        """Report the executed chunk's stage reward (None/NaN if unavailable) and gripper value.
+    def observe(self, reward: float | None, gripper: float | None = None, *,
+                missed: bool = False) -> StageDecision | None:
+        """Report the executed chunk's stage reward (None/NaN if unavailable) and gripper value;
+        ``missed``: the cameras saw the object of a closed, "holding" gripper left behind.
 
         Returns the decision taken when a trigger fired, else None.
         """
@@ -320,12 +333,15 @@ class StageController:
             self._gripper_opening = float(gripper)
             closed = self._gripper_closed
             if not closed:
-                self._reopen = False
+                self._reopen = self._empty = False
             if self.cfg.gripper_trigger and was_closed is not None and closed != was_closed:
                 triggers.append(("gripper", "gripper closed" if closed else "gripper opened"))
             elif (self.cfg.gripper_trigger and was_closed and closed
                   and was_opening >= self.cfg.held_opening > self._gripper_opening):
                 triggers.append(("object_lost", "the closed gripper lost the object it held"))
+        if missed and self.holding:
+            self._empty = True
+            triggers.insert(0, ("object_lost", "the cameras saw the grasped object left behind"))
         if reward is not None and not self.done:
             if self._base is None:
                 self._base = reward

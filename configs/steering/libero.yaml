@@ -31,6 +31,10 @@
 #   was and released the bowl ~4 cm beside the moved plate (libero_spatial_swap/0 init 31).
 #   With 0.97 / release 0.95, tuning episodes init 30-32 of libero_spatial/0: 3 / 6 against 2 / 6
 #   (none + swap); a small sample, chosen on the trace, not on the count.
+# - lift_check_m 0.04 (not in the paper): with held_opening 0 the fingers cannot tell a rim from
+#   nothing, so a grasp that closed beside the bowl was carried to the plate empty
+#   (libero_spatial_swap/6 init 10). Once the hand has risen 4 cm the agent looks: a bowl that
+#   did not rise with it was left behind, and the grasp is retried.
 steering:
   batch_size: 20          # sample batch size B (Table 2)
   num_steps: 10           # denoising / sampling steps (Table 2: 50)
@@ -55,3 +59,4 @@ controller:
   held_opening: 0.0       # a closed gripper holds the bowl (see above)
   track_held: true        # place stages score the held bowl's path (see above)
   release_open: 0.95      # let go over the goal at 95% progress of the last stage (see above)
+  lift_check_m: 0.04      # look whether the bowl rose with the hand (see above)

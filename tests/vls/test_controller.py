@@ -272,13 +272,52 @@ def test_release_open_lets_a_held_object_go_on_the_last_stage_near_its_goal():
     assert not off.release                     # default: the policy releases when it will
 
 
-def test_held_offset_is_the_nearest_centre_from_the_hand_within_reach():
+def test_held_object_is_the_nearest_centre_from_the_hand_within_reach():
     import numpy as np
 
-    from vls.agent import HELD_RADIUS_M, held_offset
+    from vls.agent import HELD_RADIUS_M, Held
 
     ee = np.array([0.1, 0.2, 1.0])
     centres = {"bowl": np.array([0.1, 0.245, 0.99]), "plate": np.array([0.3, 0.2, 0.9])}
-    np.testing.assert_allclose(held_offset(centres, ee), [0.0, 0.045, -0.01])
+    held = Held.seen(centres, ee)
+    assert held.label == "bowl"
+    np.testing.assert_allclose(held.offset, [0.0, 0.045, -0.01])
+    np.testing.assert_allclose(held.grasp_centre, centres["bowl"])
     far = {"plate": ee + np.array([HELD_RADIUS_M + 0.01, 0.0, 0.0])}
-    assert not held_offset(far, ee).any() and not held_offset({}, ee).any()
+    for nothing in (Held.seen(far, ee), Held.seen({}, ee)):
+        assert nothing.label is None and not nothing.offset.any()
+
+
+def test_an_object_left_behind_rose_less_than_half_as_much_as_the_hand():
+    import numpy as np
+
+    from vls.agent import Held
+
+    held = Held.seen({"bowl": np.array([0.0, 0.05, 0.90])}, np.array([0.0, 0.0, 0.95]))
+    lifted = np.array([0.02, 0.0, 1.05])                          # the hand rose 10 cm
+    assert not held.left_behind(np.array([0.02, 0.05, 0.99]), lifted)   # the bowl rose 9 cm
+    assert held.left_behind(np.array([0.0, 0.05, 0.93]), lifted)        # 3 cm: tipped, not held
+    assert held.left_behind(np.array([0.0, 0.05, 0.90]), lifted)        # never moved
+
+
+def test_a_grasp_the_cameras_saw_miss_is_retried_even_when_fingers_cannot_tell():
+    # held_opening 0 (a bowl's rim reads like nothing): only the cameras can say it missed
+    cfg = ControllerConfig(held_opening=0.0, r_high=0.99, r_low=0.01)
+    c = StageController(cfg, num_stages=2)
+    c.observe(-0.1, gripper=1.0)
+    c.observe(-0.05, gripper=0.02)                 # closed: Eq. 9 advances to the place stage
+    assert c.stage == 2 and c.holding and not c.reopen
+    d = c.observe(-0.05, gripper=0.02, missed=True)
+    assert d is not None and d.action == "reinforce" and c.stage == 1
+    assert c.trace[-1]["triggers"][0] == "the cameras saw the grasped object left behind"
+    assert not c.holding and not c.keep_closed and c.reopen
+    c.observe(-0.05, gripper=1.0)                  # the fingers opened: a new grasp
+    assert not c.reopen and not c.holding
+    c.observe(-0.01, gripper=0.02)
+    assert c.holding                               # the next closure holds again
+
+
+def test_missed_means_nothing_while_the_gripper_is_open():
+    c = StageController(ControllerConfig(held_opening=0.0), num_stages=2)
+    c.observe(-0.1, gripper=1.0)
+    assert c.observe(-0.1, gripper=1.0, missed=True) is None and not c.reopen
