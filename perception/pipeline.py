@@ -13,7 +13,7 @@ from __future__ import annotations
 import logging
 import time
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any, Literal
 
 import numpy as np
@@ -40,7 +40,8 @@ class PerceptionConfig:
     """Everything perception needs; YAML presets in configs/perception*.yaml.
 
     workspace_bounds: [[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]] world metres; keypoints outside
-    are dropped. on_missing: "error" raises ObjectNotFoundError when a requested object gets no
+    are dropped. None (default): the world's own box (``workspace_bounds`` of the world or env
+    perceived), filled in by ``perceive_env`` and the episode runner. on_missing: "error" raises ObjectNotFoundError when a requested object gets no
     keypoint; "warn" logs it and lists it in ``Keypoints.missing``.
     """
 
@@ -53,11 +54,9 @@ class PerceptionConfig:
     max_points_per_object: int = 1500
     merge_radius: float = 0.05
     centre_percentile: float = 2.0     # the object-centre box spans these point percentiles
-    # The table in front of the robot (base at the origin, table top z = 0); keeps the
-    # robot's own base out of label-free segmentation.
-    workspace_bounds: list[list[float]] = field(
-        default_factory=lambda: [[0.12, 1.1], [-0.8, 0.8], [-0.02, 0.6]]
-    )
+    # the box the keypoints may lie in; None = the world's (for the tabletop: the table in front
+    # of the robot, which keeps the robot's own base out of label-free segmentation)
+    workspace_bounds: list[list[float]] | None = None
     threads: int = 1          # BLAS/OpenMP threads for k-means (1 is fastest at these sizes)
     on_missing: Literal["error", "warn"] = "error"
     seed: int = 0             # RANSAC, point subsampling and k-means
@@ -81,8 +80,8 @@ class PerceptionConfig:
             raise ValueError(f"centre_percentile must be in [0, 50), got {self.centre_percentile}")
         if self.merge_radius < 0:
             raise ValueError(f"merge_radius must be >= 0 metres, got {self.merge_radius}")
-        b = np.asarray(self.workspace_bounds, dtype=np.float64)
-        if b.shape != (3, 2) or np.any(b[:, 0] >= b[:, 1]):
+        b = None if self.workspace_bounds is None else np.asarray(self.workspace_bounds, dtype=np.float64)
+        if b is not None and (b.shape != (3, 2) or np.any(b[:, 0] >= b[:, 1])):
             raise ValueError(
                 "workspace_bounds must be [[x_lo, x_hi], [y_lo, y_hi], [z_lo, z_hi]] with lo < hi, "
                 f"got {self.workspace_bounds}"
@@ -177,6 +176,9 @@ def perceive(
     keypoints when on_missing="error").
     """
     cfg = config or PerceptionConfig()
+    if cfg.workspace_bounds is None:
+        raise PerceptionError("perception.workspace_bounds is null (the world's box) and nothing "
+                              "filled it in; pass the box, or perceive through perceive_env / a run")
     with _thread_limit(cfg.threads):  # OpenMP/BLAS (k-means, Open3D) oversubscribe small jobs
         return _perceive(frames, cameras, cfg, objects, geom_to_object, segmenter, extractor)
 
@@ -323,6 +325,13 @@ def render_views(env: Any, config: PerceptionConfig) -> tuple[dict[str, dict], d
     return frames, cameras
 
 
+def with_workspace(cfg: PerceptionConfig, box) -> PerceptionConfig:
+    """``cfg`` with ``workspace_bounds`` set to ``box`` (the world's) where it is None."""
+    if cfg.workspace_bounds is not None:
+        return cfg
+    return replace(cfg, workspace_bounds=[[float(v) for v in row] for row in box])
+
+
 def perceive_env(
     env: Any,
     config: PerceptionConfig | None = None,
@@ -331,11 +340,12 @@ def perceive_env(
     segmenter: Segmenter | None = None,
     extractor: FeatureExtractor | None = None,
 ) -> tuple[Keypoints, dict[str, dict]]:
-    """Render a TabletopEnv's cameras and perceive its objects (default: all of ``env.objects``).
+    """Render a TabletopEnv's cameras and perceive its objects (default: all of ``env.objects``),
+    in the env's ``workspace_bounds`` unless ``config`` names a box.
 
     Returns (keypoints, frames); ``frames[keypoints.camera]["rgb"]`` is the image to annotate.
     """
-    cfg = config or PerceptionConfig()
+    cfg = with_workspace(config or PerceptionConfig(), env.workspace_bounds)
     frames, cameras = render_views(env, cfg)
     if objects is None:
         objects = dict(env.objects)

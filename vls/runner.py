@@ -92,14 +92,11 @@ def open_world(cfg: RunConfig, seed: int):
 
 
 def with_world_workspace(cfg: RunConfig, world) -> RunConfig:
-    """``cfg`` with perception's workspace box set to the world's, unless the user set one (a
-    box other than the default); resolved before the episode is recorded, so replay keeps it."""
-    from perception.pipeline import PerceptionConfig
+    """``cfg`` with perception's workspace box set to the world's where it is None (the
+    default); resolved before the episode is recorded, so replay keeps it."""
+    from perception.pipeline import with_workspace
 
-    if cfg.perception.workspace_bounds != PerceptionConfig().workspace_bounds:
-        return cfg
-    box = [list(map(float, row)) for row in world.workspace_bounds]
-    return dataclasses.replace(cfg, perception=dataclasses.replace(cfg.perception, workspace_bounds=box))
+    return dataclasses.replace(cfg, perception=with_workspace(cfg.perception, world.workspace_bounds))
 
 
 def look_at(world, cfg: RunConfig) -> Look:

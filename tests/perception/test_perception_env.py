@@ -48,7 +48,7 @@ def test_backprojected_pixels_lie_on_the_true_object_surfaces(env, front):
 def test_classical_masks_agree_with_the_simulator(env, front):
     frame, cam = front
     view = View("front", frame["rgb"], frame["depth"], cam.K, cam.T_world_cam, frame["seg"], 3.0)
-    bounds = np.asarray(PerceptionConfig().workspace_bounds)
+    bounds = np.asarray(env.workspace_bounds)
     masks = ClassicalSegmenter(SegmentConfig(name="classical"), workspace=bounds).segment(view, list(env.objects))
     assert set(masks) == set(env.objects)
     for name, m in masks.items():

@@ -156,7 +156,7 @@ def test_a_retried_grasp_perceives_again_opens_the_gripper_and_replays_exactly(
     from perception.pipeline import perceive
     from vls.controller import StageController
     from vls.recording import read_recording
-    from vls.replay import _look, replay_episode
+    from vls.replay import _config, _look, replay_episode
 
     monkeypatch.setattr(StageController, "reopen", property(lambda self: self._chunks >= 2))
     drawn = []  # the keypoints drawn on each video frame
@@ -174,7 +174,10 @@ def test_a_retried_grasp_perceives_again_opens_the_gripper_and_replays_exactly(
     def keypoints_of(i):
         look, p = _look(rec, i)
         g2o = {int(k): v for k, v in p["keypoints"]["geom_to_object"].items()}
-        return perceive(look.frames, look.cameras, cfg.perception, objects=rec.meta["objects"], geom_to_object=g2o)
+        return perceive(look.frames, look.cameras, recorded_cfg.perception, objects=rec.meta["objects"],
+                        geom_to_object=g2o)
+
+    recorded_cfg = _config(rec, [])  # perception's box resolved to the world's
 
     first, later = keypoints_of(0), keypoints_of(1)
     followed = follow_centres(first.xyz, list(first.labels), first.centres, {**first.centres, **later.centres})
@@ -211,3 +214,28 @@ def test_followed_keypoints_keep_an_unseen_objects_latest_centre():
     xyz = follow_centres(xyz0, labels, centres, latest)
     np.testing.assert_allclose(xyz[0], [0.45, -0.1, 0.04], atol=1e-6)
     np.testing.assert_allclose(xyz[1:], xyz0[1:] + [0.0, 0.05, 0.0], atol=1e-6)
+
+
+def test_the_worlds_box_fills_only_a_perception_box_left_unset():
+    import dataclasses
+    from types import SimpleNamespace
+
+    from vls.run_config import build_run_config
+    from vls.runner import with_world_workspace
+
+    world = SimpleNamespace(workspace_bounds=[[-0.55, 0.35], [-0.5, 0.5], [0.86, 1.5]])
+    cfg = build_run_config(None, [])
+    assert cfg.perception.workspace_bounds is None           # default: the world's box
+    assert with_world_workspace(cfg, world).perception.workspace_bounds == world.workspace_bounds
+    mine = [[0.12, 1.1], [-0.8, 0.8], [-0.02, 0.6]]          # a box set by hand is kept, whatever it is
+    cfg = dataclasses.replace(cfg, perception=dataclasses.replace(cfg.perception, workspace_bounds=mine))
+    assert with_world_workspace(cfg, world).perception.workspace_bounds == mine
+
+
+def test_perceiving_without_a_box_is_a_clear_error():
+    import numpy as np
+
+    from perception.pipeline import PerceptionConfig, PerceptionError, perceive
+
+    with pytest.raises(PerceptionError, match="workspace_bounds is null"):
+        perceive({"front": {"rgb": np.zeros((8, 8, 3), np.uint8)}}, {}, PerceptionConfig(), objects=["cube"])
