@@ -61,7 +61,7 @@ def scene_plan(n: int, tasks: list[str], perturbations: list[str], seed: int) ->
 def run_benchmark(scenes: int, tasks: list[str], perturbations: list[str], segmenters: list[str],
                   seed: int = 0, latency_scenes: int = 20, progress: bool = True) -> dict:
     """Run the benchmark; returns the results dict written to benchmark.json."""
-    from perception.pipeline import PerceptionConfig, perceive, render_views
+    from perception.pipeline import PerceptionConfig, perceive, render_views, with_workspace
     from perception.segment import SegmentConfig
     from sim import make_env
 
@@ -92,7 +92,7 @@ def run_benchmark(scenes: int, tasks: list[str], perturbations: list[str], segme
             frames, cams = render_views(env, cfgs[segmenters[0]][res])
             render_ms[tag].append((time.perf_counter() - t) * 1000)
             for s in segmenters:
-                cfg = cfgs[s][res]
+                cfg = with_workspace(cfgs[s][res], env.workspace_bounds)
                 if (s, res) not in warm:  # first call pays imports and library set-up
                     _safe(perceive, frames, cams, cfg, env)
                     warm.add((s, res))
