@@ -56,11 +56,14 @@ class LiberoDemoConfig:
 def record_task(task: str, cfg: LiberoDemoConfig, expert_config=None) -> list:
     """Expert episodes of one task -> ``sim.demos.Demo`` list (each tagged ``.task``)."""
     from sim.demos import record_demo
-    from sim.libero import factory
-    from sim.libero.expert import LiberoExpert
+    from sim.libero import factory, parse_task
 
     world = factory(task, cfg.perturbation, cfg.seed)
-    expert = LiberoExpert(world, expert_config)
+    if parse_task(task, cfg.perturbation)[0].startswith("libero_goal"):
+        from sim.libero.goal_expert import GoalExpert as Expert
+    else:
+        from sim.libero.expert import LiberoExpert as Expert
+    expert = Expert(world, expert_config)
     demos = []
     try:
         for i in range(cfg.episodes):
