@@ -146,6 +146,9 @@ class ControllerConfig:
             raise ValueError(f"controller.release_open must be in [0, 1] or null, got {self.release_open}")
         if self.lift_check_m is not None and self.lift_check_m <= 0:
             raise ValueError(f"controller.lift_check_m must be > 0 m or null, got {self.lift_check_m}")
+        if self.lift_check_m is not None and not self.track_held:
+            raise ValueError("controller.lift_check_m needs controller.track_held: the check follows "
+                             "the object taken at the grasp")
         if not 0.0 <= self.release_progress <= 1.0:
             raise ValueError(
                 f"controller.release_progress must be in [0, 1], got {self.release_progress}")

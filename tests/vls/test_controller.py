@@ -317,6 +317,14 @@ def test_a_grasp_the_cameras_saw_miss_is_retried_even_when_fingers_cannot_tell()
     assert c.holding                               # the next closure holds again
 
 
+def test_the_lift_check_needs_the_held_object_tracked():
+    with pytest.raises(ValueError, match="track_held"):
+        ControllerConfig(lift_check_m=0.04)
+    with pytest.raises(ValueError, match="> 0"):
+        ControllerConfig(lift_check_m=0.0, track_held=True)
+    assert ControllerConfig(lift_check_m=0.04, track_held=True).lift_check_m == 0.04
+
+
 def test_missed_means_nothing_while_the_gripper_is_open():
     c = StageController(ControllerConfig(held_opening=0.0), num_stages=2)
     c.observe(-0.1, gripper=1.0)
