@@ -19,7 +19,8 @@ policy, steered by the current stage's program with the controller's guidance we
 hold. ``observe`` feeds the chosen chunk's reward and the gripper state to the controller
 (adaptive guidance, Schmitt-trigger stage switching, VLM stage queries through
 ``stage_image``), and looks again through ``look_again`` when a retried grasp starts
-(``RunConfig.reperceive_on_retry``).
+(``RunConfig.reperceive_on_retry``) and, with ``controller.track_held``, when a grasp closes
+(the held object) and once the hand has lifted (``controller.lift_check_m``: did it rise too?).
 """
 
 from __future__ import annotations
