@@ -1,0 +1,43 @@
+policy:
+  kind: diffusion
+  horizon: 16
+  n_action_steps: 8
+  action_dim: 7
+  qpos_dim: 7
+  gripper_dim: 1
+  ee_dim: 3
+  max_objects: 8
+  object_dim: 4
+  num_kinds: 3
+  down_dims:
+  - 32
+  - 64
+  - 128
+  kernel_size: 5
+  n_groups: 8
+  time_embed_dim: 64
+  activation: silu
+  obs_hidden: 128
+  cond_dim: 128
+  token_dim: 64
+  num_train_steps: 100
+  num_inference_steps: 20
+  eta: 0.0
+  flow_noise: 0.0
+  clip_sample: 1.0
+  flow_time_scale: 100.0
+train:
+  steps: 6000
+  batch_size: 128
+  lr: 0.003
+  warmup_steps: 200
+  final_lr_ratio: 0.05
+  weight_decay: 1.0e-06
+  grad_clip: 1.0
+  ema: true
+  ema_decay: 0.995
+  save_every: 1000
+  log_every: 25
+  max_demos: null
+  num_threads: 1
+  proprio_noise: 0.0
