@@ -148,12 +148,12 @@ class Held:
     @classmethod
     def seen(cls, centres: dict[str, np.ndarray], ee: np.ndarray) -> Held:
         """The object nearest the hand ``ee (3,)`` among ``centres`` {label: (3,)}, if in reach."""
-        near = {k: np.asarray(c, dtype=np.float64) for k, c in centres.items()
-                if float(np.linalg.norm(np.asarray(c) - ee)) <= HELD_RADIUS_M}
-        if not near:
+        dist = {k: float(np.linalg.norm(np.asarray(c) - ee)) for k, c in centres.items()}
+        label = min(dist, key=dist.get, default=None)
+        if label is None or dist[label] > HELD_RADIUS_M:
             return cls(None, np.zeros(3), ee.copy(), None)
-        label = min(near, key=lambda k: float(np.linalg.norm(near[k] - ee)))
-        return cls(label, near[label] - ee, ee.copy(), near[label])
+        centre = np.asarray(centres[label], dtype=np.float64)
+        return cls(label, centre - ee, ee.copy(), centre)
 
     def left_behind(self, centre: np.ndarray, ee: np.ndarray) -> bool:
         """Whether the object, now at ``centre (3,)`` with the hand at ``ee (3,)``, rose less than
@@ -379,9 +379,13 @@ class SteeredAgent:
         out.look = self._look_again()
         out.keypoints = self._perceive(out.look)
         if follow:
-            self.centres.update(out.keypoints.centres)
-            self.kp_t = self.followed_keypoints()
+            self._follow(out.keypoints.centres)
         return out.keypoints
+
+    def _follow(self, centres: dict[str, np.ndarray]) -> None:
+        """Take ``centres`` {label: (3,)} as the objects' latest; the keypoints follow them."""
+        self.centres.update(centres)
+        self.kp_t = self.followed_keypoints()
 
     def _check_lift(self, out: Observed, ee: np.ndarray | None) -> bool:
         """The lift check (``ControllerConfig.lift_check_m``): True when the held object was seen
@@ -399,8 +403,7 @@ class SteeredAgent:
                      centre[2] - h.grasp_centre[2])
         if h.left_behind(centre, ee):
             logger.info("the lifted hand left %s behind: the grasp missed", h.label)
-            self.centres[h.label] = centre  # the new grasp goes where it lies now
-            self.kp_t = self.followed_keypoints()
+            self._follow({h.label: centre})  # the new grasp goes where it lies now
             return True
         return False
 
