@@ -190,9 +190,12 @@ def test_batched_graph_cache_matches_vmap_and_falls_back_inside_transforms():
     torch.testing.assert_close(g_func, g_auto, rtol=0, atol=1e-7)
 
 
-def traced(fn, K_=K):
-    keypoints = torch.rand(K_, 3)
-    traj = torch.rand(1, T, 3)
+def traced(fn, K_=K, seed=0):
+    """Trace ``fn`` on fixed random inputs: tracing runs ``fn`` for real, so an index that
+    is out of range on this draw would raise before the static range check is reached."""
+    gen = torch.Generator().manual_seed(seed)
+    keypoints = torch.rand(K_, 3, generator=gen)
+    traj = torch.rand(1, T, 3, generator=gen)
     return trace_stage(fn, keypoints, particle_batch(traj[0]).contiguous())
 
 
