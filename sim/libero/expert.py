@@ -172,7 +172,7 @@ class LiberoExpert:
         c = np.r_[(lo[:2] + hi[:2]) / 2, hi[2] - cfg.bowl_height]
         f0 = self.f0
         # movable neighbours only, and not what the bowl rests on
-        others = [w.object_position(n)[:2] for n in w.objects
+        others = [w.object_position(n)[:2] for n in w.libero_names
                   if n != self.bowl and n not in w.fixtures
                   and np.linalg.norm(w.object_position(n)[:2] - c[:2]) > 0.03]
         best = None

@@ -741,7 +741,7 @@ class GoalExpert:
         b = w._by_name[name].body_id
         R, p = d.xmat[b].reshape(3, 3), d.xpos[b]
         pts = []
-        for g, owner in w.geom_to_object.items():
+        for g, owner in w.geom_owners.items():
             if owner != name or m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH:
                 continue
             mid = m.geom_dataid[g]

@@ -16,7 +16,9 @@ need and nothing that changes the benchmark:
   ``object_mask (MAX_OBJECTS,)``).
 
 Object names are readable ("black bowl 1", "plate", "ramekin", "cookie box", "wooden cabinet",
-"stove"). Objects of one kind are numbered and slotted by their position at reset (x, then y),
+"stove"); the articulated fixtures' parts are objects perception may ground too ("wooden cabinet
+top drawer handle", "stove knob": ``sim.libero.parts``), with their own geoms in
+``geom_to_object``, but no observation slot. Objects of one kind are numbered and slotted by their position at reset (x, then y),
 not by LIBERO's ids: in libero_spatial the goal's bowl is always ``akita_black_bowl_1``, and a
 slot order or name taken from the ids would hand the target to a language-free policy (and to
 a VLM) for free. The world resolves which named object the task's goal means
@@ -40,6 +42,7 @@ import mujoco
 import numpy as np
 
 from sim.camera import CameraParams, camera_params
+from sim.libero.parts import fixture_parts
 from sim.tasks import Task
 from sim.world import ActionSpace
 
@@ -81,6 +84,12 @@ def object_kind(libero_name: str) -> int:
     if "plate" in base:
         return KIND_PLATE
     return KIND_OTHER
+
+
+def _articulation(inner, obj: LiberoObject) -> dict:
+    """The LIBERO object's ``object_properties["articulation"]`` (``{}`` without one)."""
+    props = getattr(inner.get_object(obj.libero_name), "object_properties", None) or {}
+    return dict(props.get("articulation") or {})
 
 
 @dataclass(frozen=True)
@@ -207,7 +216,10 @@ class LiberoWorld:
                 b = int(m.body_parentid[b])
             if b in roots:
                 g2o[g] = roots[b]
-        self._geom_to_object = g2o
+        self._geom_owners = g2o
+        self._parts = [p for o in objs if o.fixture
+                       for p in fixture_parts(m, self.data, o.body_id, o.name, _articulation(inner, o))]
+        self._geom_to_object = {**g2o, **{g: p.name for p in self._parts for g in p.geoms}}
 
     def _goal(self) -> list[list[str]]:
         return [list(p) for p in self.inner.parsed_problem["goal_state"]]
@@ -308,7 +320,15 @@ class LiberoWorld:
     # ------------------------------------------------------------------ observation
     @property
     def objects(self) -> dict[str, str]:
-        return {o.name: o.body for o in self._objects}
+        """{name: body name}: the scene's objects in slot order, then the fixtures' parts
+        (drawer handles, knobs; ``parts``)."""
+        return {**{o.name: o.body for o in self._objects}, **{p.name: p.body for p in self._parts}}
+
+    @property
+    def parts(self) -> dict[str, str]:
+        """{part name: its fixture's name}: the perceivable parts of articulated fixtures
+        (``sim.libero.parts``), e.g. "wooden cabinet top drawer handle" -> "wooden cabinet"."""
+        return {p.name: p.owner for p in self._parts}
 
     @property
     def fixtures(self) -> tuple[str, ...]:
@@ -322,7 +342,15 @@ class LiberoWorld:
 
     @property
     def geom_to_object(self) -> dict[int, str]:
+        """{geom id: object or part name} for reading segmentation renders: a part's geoms are
+        the part's, the rest of a fixture stays the fixture's (the masks are a partition)."""
         return dict(self._geom_to_object)
+
+    @property
+    def geom_owners(self) -> dict[int, str]:
+        """{geom id: object name} with every geom of a fixture the fixture's, parts included
+        (for the geometry of whole objects, as ``object_extent`` reads it)."""
+        return dict(self._geom_owners)
 
     def object_position(self, name: str) -> np.ndarray:
         """Body origin of object ``name`` in the world (3,) [m] (LIBERO: the object's bottom)."""
@@ -341,7 +369,7 @@ class LiberoWorld:
         self.object_position(name)
         m, d = self.model, self.data
         pts = []
-        for g, owner in self._geom_to_object.items():
+        for g, owner in self._geom_owners.items():
             if owner != name or m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH or m.geom_group[g] != 1:
                 continue
             mid = m.geom_dataid[g]
@@ -443,9 +471,9 @@ class LiberoWorld:
         return read_modalities(r, self.model, modalities)
 
     def object_masks(self, frame: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
-        """{object name: (H, W) bool} from a render's ``seg``."""
+        """{object or part name: (H, W) bool} from a render's ``seg`` (disjoint masks)."""
         seg = frame["seg"]
-        out = {o.name: np.zeros(seg.shape, dtype=bool) for o in self._objects}
+        out = {name: np.zeros(seg.shape, dtype=bool) for name in self.objects}
         ids = np.unique(seg[seg >= 0])
         for g in ids:
             name = self._geom_to_object.get(int(g))
