@@ -15,6 +15,14 @@ the stage succeeds. With ``R_base`` the reward of the first chunk of the stage (
 so ``ρ = 0`` at the start of a stage (or when it got worse) and ``ρ → 1`` as ``R_t → 0``. When
 ``R_base ≥ -1e-9`` the stage started already satisfied and ``ρ = 1``.
 
+ρ is relative, so how near "80% done" is depends on how far the stage started: with ``R ~ -d²``
+it leaves ``√0.2 ≈ 45%`` of the distance, 11 cm of a 25 cm carry. ``done_within_m`` (not in the
+paper; off by default) adds an absolute gate: while the chunk is farther from its goal than that,
+``√(-R_t) > done_within_m`` (the programs return minus a weighted mean of squared distances in
+m², so ``√(-R)`` is their RMS distance in m), ρ is held at the upper threshold: no
+``reward_high``, λ no weaker than there, and the held object is neither kept from nor made to
+let go by its progress (``keep_closed``, ``release``) until the chunk is within it.
+
 Adaptive guidance (Eq. 8 with Table 2's slope and offset)::
 
     w_t = sigmoid(slope · (offset - ρ_t)),        λ_t = w_t · λ_max (in the sampler)
@@ -54,7 +62,7 @@ A *reinforce* on a gripper trigger (a grasp that closed on nothing, an object lo
 the next chunks to open the gripper (``reopen``) until it is seen open, so the grasp is retried
 (the runner commands the gripper open for those chunks, ``RunConfig.open_on_retry``).
 
-Why one file of ~410 lines: this docstring is the specification of Eq. 8 / Eq. 9 as built (55
+Why one file of ~490 lines: this docstring is the specification of Eq. 8 / Eq. 9 as built (65
 lines), and the controller is one state machine whose parts only make sense together.
 """
 
@@ -72,7 +80,7 @@ logger = logging.getLogger(__name__)
 
 Switching = Literal["schmitt", "single"]
 __all__ = ["ACTIONS", "TRIGGERS", "ControllerConfig", "StageController", "StageDecision",
-           "StageQuery", "adaptive_weight", "as_decision", "normalized_progress"]
+           "StageQuery", "adaptive_weight", "as_decision", "normalized_progress", "within"]
 
 
 @dataclass
@@ -100,6 +108,9 @@ class ControllerConfig:
         nearest the hand and shifts every scored trajectory by (that centre - the hand) until
         the gripper opens (``vls.agent``). For grasps away from an object's centre (a bowl's
         rim) that place it by its centre. Off = the hand's path, as the paper.
+    done_within_m: the absolute gate on progress of the module docstring [m]: a stage whose
+        chosen chunk is farther than this from its goal (``√(-R) >``) has ρ held at the upper
+        threshold. None (default) = ρ as the paper, relative only.
     lift_check_m: with ``track_held``, once the hand has risen this far (m) above where the
         grasp closed, the agent looks once more: a held object rose with it; one whose centre
         rose less than half as much was left behind, and the controller hears ``missed`` (an
@@ -123,6 +134,7 @@ class ControllerConfig:
     release_progress: float = 0.8
     release_open: float | None = None
     track_held: bool = False
+    done_within_m: float | None = None
     lift_check_m: float | None = None
     max_vlm_queries: int = 10
     fallback: Literal["eq9", "maintain"] = "eq9"
@@ -144,6 +156,8 @@ class ControllerConfig:
                              f"{self.gripper_threshold}], got {self.held_opening}")
         if self.release_open is not None and not 0.0 <= self.release_open <= 1.0:
             raise ValueError(f"controller.release_open must be in [0, 1] or null, got {self.release_open}")
+        if self.done_within_m is not None and self.done_within_m <= 0:
+            raise ValueError(f"controller.done_within_m must be > 0 m or null, got {self.done_within_m}")
         if self.lift_check_m is not None and self.lift_check_m <= 0:
             raise ValueError(f"controller.lift_check_m must be > 0 m or null, got {self.lift_check_m}")
         if self.lift_check_m is not None and not self.track_held:
@@ -165,6 +179,12 @@ def normalized_progress(reward: float, base: float) -> float:
     if base >= -1e-9:
         return 1.0
     return min(max(1.0 - reward / base, 0.0), 1.0)
+
+
+def within(reward: float, distance: float | None) -> bool:
+    """Whether a stage reward (minus a weighted mean of squared distances, m²) puts the chunk
+    within ``distance`` m of its goal: ``√(-reward) ≤ distance``; always True for None."""
+    return distance is None or reward >= -distance * distance
 
 
 def adaptive_weight(progress: float, slope: float, offset: float) -> float:
@@ -255,6 +275,7 @@ class StageController:
         self._reopen = False  # a missed grasp or lost object is being retried; see ``reopen``
         self._empty = False  # the cameras saw the closed gripper hold nothing; see ``holding``
         self._progress: float | None = None
+        self._near = True  # the last chunk was within ``done_within_m`` of its goal (or no gate)
         self._chunks = 0
 
     # -- what the next chunk uses ---------------------------------------------------------------
@@ -284,9 +305,11 @@ class StageController:
         """Whether the next chunk should keep the gripper closed (``vls.steering.grasp_hold``):
         a stage is active, the last observed gripper is closed around an object (opening in
         ``[held_opening, gripper_threshold)``) and the stage's progress is below
-        ``release_progress`` (or unknown, right after a switch)."""
+        ``release_progress`` (or unknown, right after a switch) or the chunk is not yet within
+        ``done_within_m`` of its goal."""
         rho = self._progress
-        return not self.done and self.holding and (rho is None or rho < self.cfg.release_progress)
+        return not self.done and self.holding and (rho is None or rho < self.cfg.release_progress
+                                                   or not self._near)
 
     @property
     def holding(self) -> bool:
@@ -298,11 +321,11 @@ class StageController:
     @property
     def release(self) -> bool:
         """Whether the next chunk should open the gripper to let the held object go: the last
-        stage, the gripper closed around an object and the stage's progress at or above
-        ``release_open`` (set)."""
+        stage, the gripper closed around an object, the stage's progress at or above
+        ``release_open`` (set) and the chunk within ``done_within_m`` of its goal."""
         rho, at = self._progress, self.cfg.release_open
         return (at is not None and not self.done and self.stage == self.num_stages
-                and self.holding and rho is not None and rho >= at)
+                and self.holding and rho is not None and rho >= at and self._near)
 
     @property
     def reopen(self) -> bool:
@@ -349,6 +372,9 @@ class StageController:
             if self._base is None:
                 self._base = reward
             self._progress = normalized_progress(reward, self._base)
+            self._near = within(reward, self.cfg.done_within_m)
+            if not self._near:
+                self._progress = min(self._progress, self._upper_threshold)
             crossing = self._threshold_trigger(self._progress)
             if crossing is not None:
                 triggers.append(crossing)
@@ -362,7 +388,7 @@ class StageController:
                 self._reopen = self.stage != 0
         self.trace.append({
             "chunk": self._chunks, "stage": stage_before, "reward": reward,
-            "progress": rho_observed,
+            "progress": rho_observed, "near_goal": self._near if reward is not None else None,
             "guidance_weight": weight_used, "triggers": [r for _, r in triggers],
             "decision": None if decision is None else _trace_decision(decision),
             "decided_by": source,
@@ -371,6 +397,14 @@ class StageController:
         })
         self._chunks += 1
         return decision
+
+    @property
+    def _upper_threshold(self) -> float:
+        """The progress above which ``reward_high`` fires (``r_high``, or the single threshold)."""
+        cfg = self.cfg
+        if cfg.switching == "single" and cfg.single_threshold is not None:
+            return cfg.single_threshold
+        return cfg.r_high
 
     def _threshold_trigger(self, rho: float) -> tuple[str, str] | None:
         cfg = self.cfg
@@ -382,7 +416,7 @@ class StageController:
                 self._latch = False
                 return "reward_low", f"reward dropped below {cfg.r_low:.0%}"
             return None
-        theta = cfg.r_high if cfg.single_threshold is None else cfg.single_threshold
+        theta = self._upper_threshold
         above = rho > theta
         if above != self._latch:
             self._latch = above
@@ -451,7 +485,7 @@ class StageController:
             self.guidance_on = False
 
     def _rebase(self) -> None:
-        self._base, self._progress, self._latch = None, None, False
+        self._base, self._progress, self._latch, self._near = None, None, False, True
 
 
 def _trace_decision(d: StageDecision) -> dict:

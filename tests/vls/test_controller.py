@@ -272,6 +272,33 @@ def test_release_open_lets_a_held_object_go_on_the_last_stage_near_its_goal():
     assert not off.release                     # default: the policy releases when it will
 
 
+def test_done_within_m_holds_progress_until_the_chunk_is_near_its_goal():
+    """A long carry: at 98% relative progress the chunk is still √0.01 = 10 cm off (R_base -0.5
+    m²), so with a 2 cm gate ρ stays at r_high -- no reward_high, λ half strength, the bowl held
+    -- until √(-R) ≤ 2 cm, where the stage completes and the release opens."""
+    from vls.controller import within
+
+    assert within(-0.0004, 0.02) and not within(-0.00041, 0.02) and within(-1.0, None)
+    cfg = ControllerConfig(done_within_m=0.02, release_open=0.9, held_opening=0.0,
+                           gripper_trigger=False, r_high=0.95, r_low=0.85, offset=0.95)
+    c = StageController(cfg, num_stages=1, stage_query=Recorder())
+    c.observe(-0.5, gripper=0.02)
+    assert c.progress == 0.0 and c.keep_closed
+    decision = c.observe(-0.01, gripper=0.02)      # ρ = 0.98 by the relative measure
+    assert decision is None and c.progress == 0.95 and c.trace[-1]["near_goal"] is False
+    assert c.guidance_weight == pytest.approx(0.5)
+    assert c.keep_closed and not c.release
+    decision = c.observe(-0.0003, gripper=0.02)    # 1.7 cm: within the gate
+    assert decision is not None and decision.action == "maintain"   # the recorder's answer
+    assert c.trace[-1]["triggers"] == ["reward rose above 95%"] and c.trace[-1]["near_goal"]
+    assert c.release and not c.keep_closed
+    ungated = StageController(ControllerConfig(r_high=0.95, r_low=0.85), num_stages=1)
+    ungated.observe(-0.5)
+    assert ungated.observe(-0.01).action == "advance"           # the paper's ρ: done at 10 cm
+    with pytest.raises(ValueError, match="done_within_m"):
+        ControllerConfig(done_within_m=0.0)
+
+
 def test_held_object_is_the_nearest_centre_from_the_hand_within_reach():
     import numpy as np
 
