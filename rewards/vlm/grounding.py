@@ -192,8 +192,8 @@ def ground(words: list[str], scene: Scene, instruction: str, exclude: set[str] =
     if len(cands) > 1 and not any(canon_word(w) in PARTS for w in head):
         whole_objects = [o for o in cands if not scene.words[o] & PARTS]
         cands = whole_objects or cands  # "the stove" is the stove, not its knob
-    if len(cands) == 1:
-        return Grounded(cands[0])
+    if len(cands) == 1:  # "the top drawer" may name a labelled part: then it is that part
+        return Grounded(cands[0], part=canon_word(part_words[0]) if part_words else None)
     exact = [o for o in cands if scene.words[o] == {canon_word(w) for w in content_words(head)}]
     sides = [w for w in head if w in SIDES]
     if rel is None and not sides and len(exact) == 1:
@@ -261,6 +261,17 @@ def _is_table_centre(words: list[str]) -> bool:
     w = set(words)
     return bool(w & {"center", "centre", "middle"}) and (not w - {"the", "table", "center", "centre",
                                                                    "middle", "of"})
+
+
+def owner_of(name: str, scene: Scene) -> str | None:
+    """The whole object a labelled part belongs to ("wooden cabinet top drawer handle" ->
+    "wooden cabinet"): the label without part words whose words the part's label holds, the
+    longest such; None when ``name`` is no part label or no owner is in the scene."""
+    words = scene.words[name]
+    if not words & PARTS:
+        return None
+    owners = [o for o in scene.objects if o != name and not scene.words[o] & PARTS and scene.words[o] <= words]
+    return max(owners, key=lambda o: len(scene.words[o]), default=None)
 
 
 def _ground_part(part: list[str], owner: list[str], scene: Scene, instruction: str) -> Grounded:

@@ -8,7 +8,7 @@ put the bowl inside") and composes typed terms (``rewards.vlm.spec``) for each g
 | touch | touch, tap, reach, poke, press on, go / move (the gripper) to | reach X |
 | pick and place | put, place, move, stack, set, drop, bring, carry, transfer, take ... on / onto / in / into / to Y; pick up X and put it on Y | grasp X; place on / in Y |
 | pick | pick up, grab, grasp, lift X | grasp X; lift X |
-| open / close | open / close / shut the (top / middle / bottom) drawer / door (of Y) | grasp the handle; pull it open (or reach it; push it shut) |
+| open / close | open / close / shut the (top / middle / bottom) drawer / door (of Y) | grasp the handle (from the front where perception labels the handle); pull it open (or reach it; push it shut) along the owner's centre -> handle direction |
 | turn on / off | turn / switch on / off the stove (its knob) | reach the knob; press it |
 | push | push / slide / shove X (forward, back, left, right, to / toward Y, to the front of Y) | reach behind X; push X |
 
@@ -36,6 +36,7 @@ from rewards.vlm.grounding import (
     Scene,
     canon_word,
     ground,
+    owner_of,
     tokens,
 )
 from rewards.vlm.schema import RewardRequest
@@ -70,7 +71,7 @@ PRONOUNS = {"it", "them", "this", "that", "one"}
 DIRECTIONS = {"forward": "away", "forwards": "away", "away": "away", "ahead": "away", "back": "toward",
               "backward": "toward", "backwards": "toward", "closer": "toward", "left": "left",
               "right": "right"}
-OPEN_DISTANCE_M = 0.15  # how far a drawer or door handle is pulled
+OPEN_DISTANCE_M = 0.15  # how far a drawer or door handle is pulled (LIBERO: open past 0.14 of its 0.16 m travel)
 FRONT_GAP_M = 0.05  # "the front of Y": this far out from Y's edge, toward the robot
 
 
@@ -302,6 +303,20 @@ def _front_dir(p: np.ndarray) -> np.ndarray:
     return np.array([-1.0, 0.0, 0.0]) if n < 1e-6 else np.array([d[0] / n, d[1] / n, 0.0])
 
 
+def _opening(g: Grounded, scene: Scene) -> tuple[np.ndarray, bool]:
+    """(unit horizontal direction (3,) the drawer or door ``g`` opens in, read from a labelled
+    handle?): from its owner's centre out through the handle (a handle sits on the face that
+    opens), else toward the robot base (``_front_dir``, for the owner's keypoints in a band)."""
+    owner = owner_of(g.name, scene)
+    if owner is not None:
+        d = scene.at(g) - scene.centre(owner)
+        d[2] = 0.0
+        n = float(np.linalg.norm(d))
+        if n > 1e-3:
+            return d / n, True
+    return _front_dir(scene.centre(g.name)), False
+
+
 def _push_direction(goal: Goal, scene: Scene, instruction: str) -> tuple[np.ndarray, float]:
     words = goal.direction_words
     p = scene.at(goal.obj)
@@ -352,21 +367,26 @@ def goal_stages(goal: Goal, scene: Scene, instruction: str) -> list[dict[str, An
         place = {"type": "place", **_ref(d), "held": o.name}
         if goal.relation == "in":
             place["relation"] = "in"
+            axis, on_face = _opening(d, scene)
+            if d.part == "drawer" and on_face:  # inside the drawer: behind its handle, not on it
+                depth = float((scene.at(d) - scene.centre(owner_of(d.name, scene))) @ axis)
+                place["offset_m"] = _round(-axis * depth)
             second = f"Carry the {what} above the {dwhat} and lower it into it"
         else:
             second = f"Carry the {what} above the {dwhat} and lower it onto it"
         return [{"description": f"Move the gripper to grasp the {what}", "terms": [{"type": "grasp", **_ref(o)}]},
                 {"description": second, "terms": [place]}]
     if goal.kind in ("open", "close"):
-        p = scene.at(o)
-        axis = _front_dir(scene.centre(o.name))  # drawers and doors open toward the robot
+        axis, on_face = _opening(o, scene)
         if goal.kind == "open":
+            grasp = {"type": "grasp", **_ref(o)}
+            if on_face:  # a handle on the fixture's face: come at it from the front
+                grasp["approach"] = _round(axis)
             return [{"description": f"Move the gripper to grasp the handle of the {what}",
-                     "terms": [{"type": "grasp", **_ref(o)}]},
+                     "terms": [grasp]},
                     {"description": f"Pull the {what} open",
                      "terms": [{"type": "articulate", **_ref(o), "direction": _round(axis),
                                 "distance_m": OPEN_DISTANCE_M}, {"type": "keep_closed"}]}]
-        del p
         return [{"description": f"Move the gripper to the front of the {what}",
                  "terms": [{"type": "reach", **_ref(o), "offset_m": _round(axis * 0.02)}]},
                 {"description": f"Push the {what} shut",

@@ -148,6 +148,9 @@ def validate_spec(spec: Any, request: RewardRequest) -> None:
             bad = [i for i in term.get("keypoints", []) if i >= k]
             if bad:
                 problems.append(f"{where}: keypoint indices {bad} out of range (0..{k - 1})")
+            a = term.get("approach")
+            if a is not None and float(np.linalg.norm(a)) < 1e-6:
+                problems.append(f"{where}: 'approach' must not be zero")
             if kind in ("push", "articulate"):
                 d = term.get("direction")
                 if d is None:
@@ -242,6 +245,23 @@ _GRASP = """\
     reward{s} = -(({xy_weight:.1f} * xy_dist{s} ** 2 + z_dist{s} ** 2) * weights{s}).sum(dim=1)
 """
 
+# a grasp from the side (a handle on a cabinet's face): the vertical grasp's funnel laid along
+# the approach direction instead of the vertical
+_SIDE_GRASP = """\
+    target_idx{s} = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
+    grasp_pos{s} = keypoints[target_idx{s}].mean(dim=0){offset}
+    approach{s} = {approach}  # unit, from the grasp point toward where the hand comes from
+    rel{s} = action_sequence - grasp_pos{s}
+    along{s} = (rel{s} * approach{s}).sum(dim=-1)
+    side_dist{s} = torch.norm(rel{s} - along{s}[..., None] * approach{s}, dim=-1)
+    # stand-off target: {lift:.3f} m out along the approach until the gripper is within
+    # {funnel:.3f} m of the approach line, then in to the grasp point (gated on a detached
+    # distance, as the grasp from above); the off-line error weighs {xy_weight:.1f}x
+    over{s} = torch.clamp(side_dist{s}.detach() / {funnel:.3f}, max=1.0) ** 2
+    along_dist{s} = torch.abs(along{s} - {lift:.3f} * over{s})
+    reward{s} = -(({xy_weight:.1f} * side_dist{s} ** 2 + along_dist{s} ** 2) * weights{s}).sum(dim=1)
+"""
+
 # an object wider than the hand: the grasp point is anywhere on the rim circle, so the horizontal
 # error is the distance to that circle and the frozen policy keeps its own choice of rim point
 _RIM_GRASP = """\
@@ -315,6 +335,15 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
     if kind == "grasp":
         grasp_centre, offset = _centre_offset(kp, idx, centre_of)
         extent = request.extents.get(term["object"]) if centre_of is not None else None
+        if "approach" in term:
+            a = np.asarray(term["approach"], dtype=float)
+            a = a / np.linalg.norm(a)
+            # clear of the part's near face: half its extent along the approach, plus the approach gap
+            half = 0.0 if extent is None else float(np.abs(a) @ np.asarray(extent)) / 2
+            lift = half + APPROACH_M
+            return weights + _SIDE_GRASP.format(idx=idx, offset=offset, approach=_vec(a), lift=lift,
+                                                funnel=FUNNEL_M, xy_weight=funnel_xy_weight(lift), s=s), \
+                f"grasp: in front of the {name} along [{a[0]:.2f}, {a[1]:.2f}, {a[2]:.2f}], then in to it"
         width = None if extent is None else max(extent[0], extent[1])
         if width is not None and width > HAND_SPAN_M:
             radius = width / 2 - RIM_INSET_M
@@ -331,6 +360,8 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
     if kind in ("place", "carry_over"):
         held = term.get("held", held)
         dest_centre, offset = _centre_offset(kp, idx, centre_of)
+        if "offset_m" in term:  # e.g. inside a drawer: behind the handle that names it
+            offset += f" + {_vec(np.asarray(term['offset_m'], dtype=float))}"
         grasp_height = _held_height(kp, request, held)
         if kind == "place" and term.get("relation", "on") == "in":
             # inside: the carried object's bottom just above the destination's centre height
