@@ -19,8 +19,10 @@ policy, steered by the current stage's program with the controller's guidance we
 hold. ``observe`` feeds the chosen chunk's reward and the gripper state to the controller
 (adaptive guidance, Schmitt-trigger stage switching, VLM stage queries through
 ``stage_image``), and looks again through ``look_again`` when a retried grasp starts
-(``RunConfig.reperceive_on_retry``) and, with ``controller.track_held``, when a grasp closes
-(the held object) and once the hand has lifted (``controller.lift_check_m``: did it rise too?).
+(``RunConfig.reperceive_on_retry``), when a new stage starts (``RunConfig.reperceive_on_stage``:
+the keypoints follow the objects, a drawer just opened among them) and, with
+``controller.track_held``, when a grasp closes (the held object) and once the hand has lifted
+(``controller.lift_check_m``: did it rise too?).
 """
 
 from __future__ import annotations
@@ -345,7 +347,8 @@ class SteeredAgent:
     def observe(self, decision: ChunkDecision, gripper: float, ee: np.ndarray | None = None) -> Observed:
         """Feed the executed chunk's reward and the gripper opening (0 closed .. 1 open) to the
         controller, with the hand at ``ee (3,)``. The agent looks again (at most once per chunk)
-        when a retried grasp starts, and with ``track_held``: when a grasp closes, to take the
+        when a retried grasp starts, when a new stage starts (``reperceive_on_stage``), and with
+        ``track_held``: when a grasp closes, to take the
         held object and its offset from the hand; and once the hand has lifted ``lift_check_m``,
         to see whether the object rose with it (if not, the controller hears ``missed``)."""
         c = self.controller
@@ -355,7 +358,7 @@ class SteeredAgent:
         out = Observed()
         ee = None if ee is None else np.asarray(ee, dtype=np.float64)
         missed = self._check_lift(out, ee) if c.holding and self.held is not None else False
-        retrying = c.reopen
+        retrying, stage = c.reopen, c.stage
         verdict = c.observe(decision.result.reward, gripper=gripper, missed=missed)
         out.decision = verdict
         if self.cfg.reperceive_on_retry and c.reopen and not retrying and out.look is None:
@@ -366,6 +369,8 @@ class SteeredAgent:
             self.held = Held.seen(self._look(out).centres, ee)
             logger.debug("holding %s: its centre is %s m from the hand", self.held.label,
                          np.round(self.held.offset, 3).tolist())
+        if self.cfg.reperceive_on_stage and c.stage not in (0, stage):
+            self._follow_scene(out)
         if verdict is not None:
             out.event = dict(c.trace[-1])
             if self._asked is not None:
@@ -381,6 +386,14 @@ class SteeredAgent:
         if follow:
             self._follow(out.keypoints.centres)
         return out.keypoints
+
+    def _follow_scene(self, out: Observed) -> None:
+        """A new stage (``RunConfig.reperceive_on_stage``): the keypoints of every object but the
+        held one follow what the cameras see now (this chunk's look when it had one: at most one
+        look a chunk). The held object's keypoints stay: they would rise with the hand."""
+        kp = out.keypoints if out.look is not None else self._look(out)
+        held = self.held.label if self.held is not None else None
+        self._follow({k: v for k, v in kp.centres.items() if k != held})
 
     def _follow(self, centres: dict[str, np.ndarray]) -> None:
         """Take ``centres`` {label: (3,)} as the objects' latest; the keypoints follow them."""

@@ -91,6 +91,12 @@ class RunConfig:
         estimated centre since the first look (``perception.keypoints.follow_centres``). An
         object the new look misses (the arm above it hides it) keeps the centre of the latest
         look that saw it. Off = the first frame's keypoints for the whole episode.
+    reperceive_on_stage: when the controller moves to a new stage, run perception again on the
+        current frame and move the keypoints of every object but the one the gripper holds by
+        the shift of its estimated centre (as ``reperceive_on_retry``): a drawer the previous
+        stage opened carries its handle's keypoints, and with them the "inside the drawer"
+        goal of a later stage, to where the drawer is now. Off (the default; the ``libero``
+        preset turns it on) = the keypoints move only on a retried grasp.
     open_on_retry: while the controller retries a grasp (``StageController.reopen``), execute
         the chunk with the gripper commanded open (1), until the gripper is seen open. The
         reopening reward alone (``vls.steering.grasp_hold``, goal "open") did not open it: a
@@ -121,6 +127,7 @@ class RunConfig:
     max_joint_step: float = 0.1
     reperceive_on_retry: bool = True
     open_on_retry: bool = True
+    reperceive_on_stage: bool = False
     video: VideoConfig = field(default_factory=VideoConfig)
     # options of the tabletop world (its task, perturbation and seed come from the run)
     tabletop: EnvConfig = field(default_factory=EnvConfig)
@@ -179,14 +186,15 @@ def build_run_config(file: str | Path | None = None, overrides: list[str] | None
                      base: dict | None = None) -> RunConfig:
     """Defaults (or ``base``, e.g. a recorded config) <- YAML ``file`` <- ``--set`` overrides.
 
-    A steering ``preset`` named in the file or the overrides fills ``steering`` and
-    ``controller`` first, under the file's and the overrides' own values; a preset already
+    A steering ``preset`` named in the file or the overrides fills ``steering``,
+    ``controller`` and the top-level options of its ``run`` section first, under the file's and
+    the overrides' own values; a preset already
     resolved into ``base`` is not applied again. ``preset: world`` becomes the name the task's
     world declares (``sim.world_for(task).preset``).
     """
     from sim import world_for
     from vls.config import parse_override
-    from vls.steering.presets import load_preset
+    from vls.steering.presets import load_preset, preset_run
 
     data = to_dict(RunConfig()) if base is None else json.loads(json.dumps(base))
     named = data["preset"] if base is None else None  # the default preset, unless recorded
@@ -206,6 +214,12 @@ def build_run_config(file: str | Path | None = None, overrides: list[str] | None
     if named:
         s, c = load_preset(str(named))
         data["steering"], data["controller"] = to_dict(s), to_dict(c)
+        run = preset_run(str(named))
+        bad = sorted(k for k in run if k not in data or isinstance(data[k], dict))
+        if bad:
+            raise ValueError(f"preset {named!r}: its run section sets {bad}, which are not "
+                             "top-level RunConfig options (nested configs belong in their sections)")
+        data.update(run)
     return build_config(RunConfig, file, overrides, base=data)
 
 

@@ -35,6 +35,10 @@
 #   nothing, so a grasp that closed beside the bowl was carried to the plate empty
 #   (libero_spatial_swap/6 init 10). Once the hand has risen 4 cm the agent looks: a bowl that
 #   did not rise with it was left behind, and the grasp is retried.
+# - run.reperceive_on_stage (not in the paper): a stage that opens a drawer moves its handle, and the
+#   next stages' goals ("put the bowl inside" the drawer) are read from the handle's keypoints;
+#   on every stage change the agent looks again and the keypoints follow the objects' centres
+#   (libero_goal, experiments/029-libero-goal, session 4).
 steering:
   batch_size: 20          # sample batch size B (Table 2)
   num_steps: 10           # denoising / sampling steps (Table 2: 50)
@@ -60,3 +64,5 @@ controller:
   track_held: true        # place stages score the held bowl's path (see above)
   release_open: 0.95      # let go over the goal at 95% progress of the last stage (see above)
   lift_check_m: 0.04      # look whether the bowl rose with the hand (see above)
+run:
+  reperceive_on_stage: true
