@@ -301,8 +301,8 @@ _CARRY = """\
     reward{s} = -(dists{s} ** 2 * weights{s}).sum(dim=1)
 """
 
-# push / articulate / press: a straight path from a start point to an end point, the first 30%
-# of the chunk at the start, then moving evenly to the end (time-indexed, as the chunk is).
+# push / press: a straight path from a start point to an end point, the first 30% of the chunk
+# at the start, then moving evenly to the end (time-indexed, as the chunk is).
 _PATH = """\
     path_idx{s} = torch.tensor({idx}, dtype=torch.long, device=keypoints.device)
     anchor{s} = keypoints[path_idx{s}].mean(dim=0){offset}
@@ -380,7 +380,7 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
         up = np.array([0.0, 0.0, float(term.get("height_m", LIFT_M))])
         return weights + _REACH.format(idx=idx, offset=offset + f" + {_vec(up)}", s=s), \
             f"lift: {up[2]:.3f} m above the {name}'s centre"
-    # push / articulate / press: a path relative to the anchor (the object's centre or handle)
+    # push / articulate / press: relative to the anchor (the object's centre or handle)
     centre, offset = _centre_offset(kp, idx, centre_of if kind == "push" else None)
     if kind == "press":
         top = float(kp[idx, 2].max()) - centre[2]
@@ -397,8 +397,12 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
             start, end = -d * radius, d * (dist - radius)
             what = f"push the {name} {dist:.3f} m along [{d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f}]"
         else:
-            start, end = np.zeros(3), d * dist
-            what = f"move the {name} {dist:.3f} m along [{d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f}]"
+            # the hand holds the handle, whose joint keeps it on the line: reward the hand at
+            # the handle's end point, wherever in the pull the chunk starts (a path from the
+            # anchor asked every chunk to start back at the closed position: traced pulls
+            # stalled short, experiments/029-libero-goal session 4)
+            what = f"pull the {name} {dist:.3f} m along [{d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f}]: to its end point"
+            return weights + _REACH.format(idx=idx, offset=offset + f" + {_vec(d * dist)}", s=s), what
     return weights + _PATH.format(idx=idx, offset=offset, start=_vec(start), end=_vec(end),
                                   what=what, s=s), what
 

@@ -126,3 +126,21 @@ def test_libero_spatial_bowl_relations_with_parts_labelled(instruction, bowl):
     kp, labels, centres = scene_keypoints(SPATIAL_DRAWER)
     spec, _ = plan(RewardRequest(instruction, kp, labels, None, 16, centres))
     assert stage_objects(spec) == [("grasp", bowl), ("place", "plate")]
+
+
+def test_the_pull_rewards_the_handle_end_point_wherever_the_chunk_starts():
+    """Half-way through a pull, a chunk going on to the end beats one that starts back at the
+    closed position (the path reward it replaced preferred the latter)."""
+    req = request("open the middle drawer of the cabinet")
+    spec, _ = plan(req)
+    prog = compile_program(compile_spec(spec, req), num_keypoints=len(req.labels), horizon=16)
+    kp = torch.tensor(np.asarray(req.keypoints), dtype=torch.float64)
+    idx = [i for i, label in enumerate(req.labels) if label == MIDDLE]
+    anchor = kp[idx].mean(dim=0)
+    out = torch.tensor(spec["stages"][1]["terms"][0]["direction"], dtype=torch.float64)
+    s = torch.linspace(0, 1, 16, dtype=torch.float64)[:, None]
+    on = anchor + out * (0.075 + 0.075 * s)                   # from half open to the end
+    back = anchor + out * (0.15 * s)                          # from closed to the end
+    at_end = (anchor + out * OPEN_DISTANCE_M).expand(16, 3)
+    r_on, r_back, r_end = (float(prog.reward(2, kp, t[None])) for t in (on, back, at_end))
+    assert r_end == pytest.approx(0.0, abs=1e-6) and r_on > r_back
