@@ -359,7 +359,8 @@ class SteeredAgent:
         ee = None if ee is None else np.asarray(ee, dtype=np.float64)
         missed = self._check_lift(out, ee) if c.holding and self.held is not None else False
         retrying, stage = c.reopen, c.stage
-        verdict = c.observe(decision.result.reward, gripper=gripper, missed=missed)
+        here = self._reward_here(decision, ee) if self.ctrl_cfg.done_within_m is not None else None
+        verdict = c.observe(decision.result.reward, gripper=gripper, missed=missed, reward_here=here)
         out.decision = verdict
         if self.cfg.reperceive_on_retry and c.reopen and not retrying and out.look is None:
             self._look(out, follow=True)
@@ -376,6 +377,19 @@ class SteeredAgent:
             if self._asked is not None:
                 out.event["image"] = self._asked
         return out
+
+    def _reward_here(self, decision: ChunkDecision, ee: np.ndarray | None) -> float | None:
+        """The scored stage's reward of staying where the hand ``ee (3,)`` is now (a chunk of
+        ``T`` copies of it, shifted to the held object's centre as the chunks are): how near
+        the stage's goal the arm *is*, where the chunk's own reward says how near it plans to
+        get (``ControllerConfig.done_within_m``). None without a program or a hand position."""
+        if self.program is None or ee is None or not decision.score_stage:
+            return None
+        at = ee if self.held is None else ee + self.held.offset
+        still = torch.as_tensor(np.broadcast_to(at, decision.traj.shape).copy(), dtype=torch.float32,
+                                device=self.device)[None]
+        with torch.no_grad():
+            return float(self.program.reward(decision.score_stage, self.kp_t, still)[0])
 
     def _look(self, out: Observed, *, follow: bool = False) -> Keypoints:
         """Look again into ``out``. ``follow``: the objects' latest centres (and the keypoints that

@@ -15,13 +15,16 @@ the stage succeeds. With ``R_base`` the reward of the first chunk of the stage (
 so ``ρ = 0`` at the start of a stage (or when it got worse) and ``ρ → 1`` as ``R_t → 0``. When
 ``R_base ≥ -1e-9`` the stage started already satisfied and ``ρ = 1``.
 
-ρ is relative, so how near "80% done" is depends on how far the stage started: with ``R ~ -d²``
-it leaves ``√0.2 ≈ 45%`` of the distance, 11 cm of a 25 cm carry. ``done_within_m`` (not in the
-paper; off by default) adds an absolute gate: while the chunk is farther from its goal than that,
-``√(-R_t) > done_within_m`` (the programs return minus a weighted mean of squared distances in
-m², so ``√(-R)`` is their RMS distance in m), ρ is held at the upper threshold: no
-``reward_high``, λ no weaker than there, and the held object is neither kept from nor made to
-let go by its progress (``keep_closed``, ``release``) until the chunk is within it.
+ρ is relative, and it scores the chunk the arm *plans*: with ``R ~ -d²`` "80% done" leaves
+``√0.2 ≈ 45%`` of the distance (11 cm of a 25 cm carry), and a chunk that plans to end at the
+goal scores near 0 while the arm is still carrying fast (traced on LIBERO: a release 8 cm from
+the plate). ``done_within_m`` (not in the paper; off by default) adds an absolute gate on where
+the arm *is*: ``R_here``, the stage's reward of staying put (the agent scores a chunk of copies
+of the hand's position, ``reward_here``; without it the chunk's own reward). The programs
+return minus a weighted mean of squared distances in m², so ``√(-R_here)`` is a distance in m.
+While it exceeds ``done_within_m``, ρ is held at the upper threshold: no ``reward_high``, λ no
+weaker than there, and the held object is neither let go by its progress (``keep_closed``) nor
+made to let go (``release``).
 
 Adaptive guidance (Eq. 8 with Table 2's slope and offset)::
 
@@ -108,8 +111,8 @@ class ControllerConfig:
         nearest the hand and shifts every scored trajectory by (that centre - the hand) until
         the gripper opens (``vls.agent``). For grasps away from an object's centre (a bowl's
         rim) that place it by its centre. Off = the hand's path, as the paper.
-    done_within_m: the absolute gate on progress of the module docstring [m]: a stage whose
-        chosen chunk is farther than this from its goal (``√(-R) >``) has ρ held at the upper
+    done_within_m: the absolute gate on progress of the module docstring [m]: while the arm is
+        farther than this from the stage's goal (``√(-R_here) >``), ρ is held at the upper
         threshold. None (default) = ρ as the paper, relative only.
     lift_check_m: with ``track_held``, once the hand has risen this far (m) above where the
         grasp closed, the agent looks once more: a held object rose with it; one whose centre
@@ -275,7 +278,7 @@ class StageController:
         self._reopen = False  # a missed grasp or lost object is being retried; see ``reopen``
         self._empty = False  # the cameras saw the closed gripper hold nothing; see ``holding``
         self._progress: float | None = None
-        self._near = True  # the last chunk was within ``done_within_m`` of its goal (or no gate)
+        self._near = True  # the arm was within ``done_within_m`` of the stage's goal (or no gate)
         self._chunks = 0
 
     # -- what the next chunk uses ---------------------------------------------------------------
@@ -305,8 +308,8 @@ class StageController:
         """Whether the next chunk should keep the gripper closed (``vls.steering.grasp_hold``):
         a stage is active, the last observed gripper is closed around an object (opening in
         ``[held_opening, gripper_threshold)``) and the stage's progress is below
-        ``release_progress`` (or unknown, right after a switch) or the chunk is not yet within
-        ``done_within_m`` of its goal."""
+        ``release_progress`` (or unknown, right after a switch) or the arm is not yet within
+        ``done_within_m`` of the stage's goal."""
         rho = self._progress
         return not self.done and self.holding and (rho is None or rho < self.cfg.release_progress
                                                    or not self._near)
@@ -322,7 +325,7 @@ class StageController:
     def release(self) -> bool:
         """Whether the next chunk should open the gripper to let the held object go: the last
         stage, the gripper closed around an object, the stage's progress at or above
-        ``release_open`` (set) and the chunk within ``done_within_m`` of its goal."""
+        ``release_open`` (set) and the arm within ``done_within_m`` of the stage's goal."""
         rho, at = self._progress, self.cfg.release_open
         return (at is not None and not self.done and self.stage == self.num_stages
                 and self.holding and rho is not None and rho >= at and self._near)
@@ -345,9 +348,11 @@ class StageController:
 
     # -- feedback after a chunk -----------------------------------------------------------------
     def observe(self, reward: float | None, gripper: float | None = None, *,
-                missed: bool = False) -> StageDecision | None:
+                missed: bool = False, reward_here: float | None = None) -> StageDecision | None:
         """Report the executed chunk's stage reward (None/NaN if unavailable) and gripper value;
-        ``missed``: the cameras saw the object of a closed, "holding" gripper left behind.
+        ``missed``: the cameras saw the object of a closed, "holding" gripper left behind;
+        ``reward_here``: the stage's reward of the arm staying where it is now, for
+        ``done_within_m`` (None: the chunk's reward stands in).
 
         Returns the decision taken when a trigger fired, else None.
         """
@@ -372,7 +377,8 @@ class StageController:
             if self._base is None:
                 self._base = reward
             self._progress = normalized_progress(reward, self._base)
-            self._near = within(reward, self.cfg.done_within_m)
+            here = reward if reward_here is None or not math.isfinite(reward_here) else reward_here
+            self._near = within(here, self.cfg.done_within_m)
             if not self._near:
                 self._progress = min(self._progress, self._upper_threshold)
             crossing = self._threshold_trigger(self._progress)

@@ -72,3 +72,27 @@ def test_the_libero_preset_turns_it_on_and_a_bad_run_section_is_refused(monkeypa
     monkeypatch.setattr(presets, "preset_run", lambda name: {"steering": {}, "no_such_option": 1})
     with pytest.raises(ValueError, match=r"run section sets \['no_such_option', 'steering'\]"):
         build_run_config(overrides=["preset=libero"])
+
+
+def test_reward_here_scores_the_arm_staying_put_at_the_held_objects_centre(monkeypatch):
+    """``done_within_m`` judges where the arm is: the stage's program scored on T copies of the
+    hand, shifted to the held object's centre as the chunks are."""
+    import torch
+
+    a = agent(True, monkeypatch)
+    goal = torch.tensor([0.1, 0.2, 0.9])
+    seen = []
+
+    def reward(stage, kp, traj):       # minus the mean squared distance of the path to the goal
+        seen.append((stage, traj.shape))
+        return -((traj - goal) ** 2).sum(-1).mean(-1)
+
+    a.program = SimpleNamespace(reward=reward)
+    decision = SimpleNamespace(score_stage=2, traj=np.zeros((16, 3)))
+    ee = np.array([0.1, 0.2, 0.95])
+    assert a._reward_here(decision, ee) == pytest.approx(-0.05 ** 2)
+    assert seen == [(2, (1, 16, 3))]
+    a.held = SimpleNamespace(offset=np.array([0.0, 0.0, -0.05]))   # the bowl's centre 5 cm below the hand
+    assert a._reward_here(decision, ee) == pytest.approx(0.0, abs=1e-12)
+    assert a._reward_here(SimpleNamespace(score_stage=0, traj=np.zeros((16, 3))), ee) is None
+    assert a._reward_here(decision, None) is None

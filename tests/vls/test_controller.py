@@ -292,6 +292,12 @@ def test_done_within_m_holds_progress_until_the_chunk_is_near_its_goal():
     assert decision is not None and decision.action == "maintain"   # the recorder's answer
     assert c.trace[-1]["triggers"] == ["reward rose above 95%"] and c.trace[-1]["near_goal"]
     assert c.release and not c.keep_closed
+    moving = StageController(cfg, num_stages=1, stage_query=Recorder())  # the chunk plans the goal ...
+    moving.observe(-0.5, gripper=0.02)
+    moving.observe(-0.0001, gripper=0.02, reward_here=-0.0064)   # ... the arm is 8 cm from it
+    assert moving.progress == 0.95 and moving.keep_closed and not moving.release
+    moving.observe(-0.0001, gripper=0.02, reward_here=-0.0001)   # 1 cm: near, by where it is
+    assert moving.release and moving.trace[-1]["near_goal"]
     ungated = StageController(ControllerConfig(r_high=0.95, r_low=0.85), num_stages=1)
     ungated.observe(-0.5)
     assert ungated.observe(-0.01).action == "advance"           # the paper's ρ: done at 10 cm
