@@ -15,16 +15,18 @@ the stage succeeds. With ``R_base`` the reward of the first chunk of the stage (
 so ``ρ = 0`` at the start of a stage (or when it got worse) and ``ρ → 1`` as ``R_t → 0``. When
 ``R_base ≥ -1e-9`` the stage started already satisfied and ``ρ = 1``.
 
-ρ is relative, and it scores the chunk the arm *plans*: with ``R ~ -d²`` "80% done" leaves
-``√0.2 ≈ 45%`` of the distance (11 cm of a 25 cm carry), and a chunk that plans to end at the
-goal scores near 0 while the arm is still carrying fast (traced on LIBERO: a release 8 cm from
-the plate). ``done_within_m`` (not in the paper; off by default) adds an absolute gate on where
-the arm *is*: ``R_here``, the stage's reward of staying put (the agent scores a chunk of copies
-of the hand's position, ``reward_here``; without it the chunk's own reward). The programs
-return minus a weighted mean of squared distances in m², so ``√(-R_here)`` is a distance in m.
-While it exceeds ``done_within_m``, ρ is held at the upper threshold: no ``reward_high``, λ no
+ρ is relative, and it scores the chunk the arm *plans*. With ``R ~ -d²`` "80% done" leaves
+``√0.2 ≈ 45%`` of the distance (11 cm of a 25 cm carry); a chunk that plans to end at the goal
+scores near 0 while the arm is still carrying fast (traced on LIBERO: a release 8 cm from the
+plate); and a stage whose first chunk already planned to reach its goal never gets far from
+ρ = 0 (traced: a drawer pulled fully open, ρ ≈ 0.3). ``done_within_m`` (not in the paper; off
+by default) decides completion by where the arm *is* instead: ``R_here``, the stage's reward of
+staying put (the agent scores a chunk of copies of the hand's position, ``reward_here``;
+without it the chunk's own reward). The programs return minus a weighted mean of squared
+distances in m², so ``√(-R_here)`` is a distance in m. Within ``done_within_m`` the stage is
+done, ``ρ = 1``; outside it ρ is held at most at the upper threshold: no ``reward_high``, λ no
 weaker than there, and the held object is neither let go by its progress (``keep_closed``) nor
-made to let go (``release``).
+made to let go (``release``). Relative progress then only shapes λ on the way.
 
 Adaptive guidance (Eq. 8 with Table 2's slope and offset)::
 
@@ -111,9 +113,9 @@ class ControllerConfig:
         nearest the hand and shifts every scored trajectory by (that centre - the hand) until
         the gripper opens (``vls.agent``). For grasps away from an object's centre (a bowl's
         rim) that place it by its centre. Off = the hand's path, as the paper.
-    done_within_m: the absolute gate on progress of the module docstring [m]: while the arm is
-        farther than this from the stage's goal (``√(-R_here) >``), ρ is held at the upper
-        threshold. None (default) = ρ as the paper, relative only.
+    done_within_m: completion by distance, as in the module docstring [m]: within this of the
+        stage's goal (``√(-R_here) ≤``) ρ is 1, farther it is at most the upper threshold.
+        None (default) = ρ as the paper, relative only.
     lift_check_m: with ``track_held``, once the hand has risen this far (m) above where the
         grasp closed, the agent looks once more: a held object rose with it; one whose centre
         rose less than half as much was left behind, and the controller hears ``missed`` (an
@@ -379,8 +381,8 @@ class StageController:
             self._progress = normalized_progress(reward, self._base)
             here = reward if reward_here is None or not math.isfinite(reward_here) else reward_here
             self._near = within(here, self.cfg.done_within_m)
-            if not self._near:
-                self._progress = min(self._progress, self._upper_threshold)
+            if self.cfg.done_within_m is not None:
+                self._progress = 1.0 if self._near else min(self._progress, self._upper_threshold)
             crossing = self._threshold_trigger(self._progress)
             if crossing is not None:
                 triggers.append(crossing)

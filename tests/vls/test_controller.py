@@ -272,10 +272,11 @@ def test_release_open_lets_a_held_object_go_on_the_last_stage_near_its_goal():
     assert not off.release                     # default: the policy releases when it will
 
 
-def test_done_within_m_holds_progress_until_the_chunk_is_near_its_goal():
+def test_done_within_m_decides_completion_by_distance():
     """A long carry: at 98% relative progress the chunk is still √0.01 = 10 cm off (R_base -0.5
     m²), so with a 2 cm gate ρ stays at r_high -- no reward_high, λ half strength, the bowl held
-    -- until √(-R) ≤ 2 cm, where the stage completes and the release opens."""
+    -- until √(-R) ≤ 2 cm, where the stage completes (ρ = 1) and the release opens; judged by
+    where the arm is (``reward_here``) when given."""
     from vls.controller import within
 
     assert within(-0.0004, 0.02) and not within(-0.00041, 0.02) and within(-1.0, None)
@@ -288,8 +289,8 @@ def test_done_within_m_holds_progress_until_the_chunk_is_near_its_goal():
     assert decision is None and c.progress == 0.95 and c.trace[-1]["near_goal"] is False
     assert c.guidance_weight == pytest.approx(0.5)
     assert c.keep_closed and not c.release
-    decision = c.observe(-0.0003, gripper=0.02)    # 1.7 cm: within the gate
-    assert decision is not None and decision.action == "maintain"   # the recorder's answer
+    decision = c.observe(-0.0003, gripper=0.02)    # 1.7 cm: within the gate, done
+    assert c.progress == 1.0 and decision is not None and decision.action == "maintain"   # the recorder's answer
     assert c.trace[-1]["triggers"] == ["reward rose above 95%"] and c.trace[-1]["near_goal"]
     assert c.release and not c.keep_closed
     moving = StageController(cfg, num_stages=1, stage_query=Recorder())  # the chunk plans the goal ...
@@ -298,6 +299,10 @@ def test_done_within_m_holds_progress_until_the_chunk_is_near_its_goal():
     assert moving.progress == 0.95 and moving.keep_closed and not moving.release
     moving.observe(-0.0001, gripper=0.02, reward_here=-0.0001)   # 1 cm: near, by where it is
     assert moving.release and moving.trace[-1]["near_goal"]
+    started_near = StageController(cfg, num_stages=1)  # its first chunk already planned the goal
+    started_near.observe(-0.001, reward_here=-0.0225)       # the arm 15 cm away: ρ 0, not 1
+    assert started_near.progress == 0.0
+    assert started_near.observe(-0.0008, reward_here=-0.0001).action == "advance"  # done by distance
     ungated = StageController(ControllerConfig(r_high=0.95, r_low=0.85), num_stages=1)
     ungated.observe(-0.5)
     assert ungated.observe(-0.01).action == "advance"           # the paper's ρ: done at 10 cm
