@@ -256,8 +256,16 @@ class LiberoWorld:
             chosen = dict(targets)
         else:
             raise ValueError(f"targets must be a dict, 'goal' or 'random', got {targets!r}")
-        instruction = self._instruction_arg or self.bench_task.language
+        instruction = self._instruction_arg or self.bddl_instruction
         return Task(name=self.task_name, instruction=instruction, targets=chosen, horizon=self._horizon)
+
+    @property
+    def bddl_instruction(self) -> str:
+        """The instruction of the BDDL problem the scene was built from. LIBERO-PRO's ``_task``
+        and ``_lan`` variants rewrite it (``libero_goal_task/0`` opens the *bottom* drawer)
+        while their benchmark entries keep the original suite's ``language``."""
+        words = self.inner.parsed_problem.get("language_instruction") or self.bench_task.language
+        return words if isinstance(words, str) else " ".join(words)
 
     def step(self, action: np.ndarray) -> dict[str, np.ndarray]:
         """One 20 Hz control step of ``action (7,)`` (clipped to [-1, 1])."""

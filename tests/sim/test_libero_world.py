@@ -220,3 +220,19 @@ def test_vls_demos_records_a_libero_task(tmp_path, capsys):
     summary = __import__("json").loads((out / "summary.json").read_text())
     assert summary["per_task"]["libero_spatial/1"]["n"] == 1
     assert "libero_spatial/1" in capsys.readouterr().out and (out / "demos.hdf5").exists()
+
+
+def test_pro_task_variants_say_their_own_instruction():
+    """LIBERO-PRO's ``_task`` variant of libero_goal/0 opens the bottom drawer, and its benchmark
+    entry still reads "open the middle drawer": the world's instruction is the BDDL's."""
+    require_libero()
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    from sim.libero.world import LiberoWorld
+
+    w = LiberoWorld("libero_goal_task", 0)
+    try:
+        assert w.bench_task.language == "open the middle drawer of the cabinet"
+        assert w.task.instruction == "open the bottom drawer of the cabinet"
+        assert w._goal() == [["open", "wooden_cabinet_1_bottom_region"]]
+    finally:
+        w.close()
