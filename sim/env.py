@@ -41,7 +41,7 @@ from sim.scene import (
     sample_layout,
 )
 from sim.tasks import TASKS, Task, get_task
-from sim.world import ActionSpace
+from sim.world import ActionSpace, RobotBase
 
 logger = logging.getLogger(__name__)
 
@@ -126,6 +126,11 @@ class TabletopEnv:
     @property
     def object_specs(self) -> list[ObjectSpec]:
         return list(self._specs)
+
+    @property
+    def robot_base(self) -> RobotBase:
+        """The arm's base body (``link0``) as the model places it: the world origin, facing +x."""
+        return RobotBase.of_body(self.model, self.data, robot.ROBOT_ROOT_BODY)
 
     # ------------------------------------------------------------------ reset
     def reset(self, seed: int | None = None, targets: dict[str, str] | str | None = None) -> dict:

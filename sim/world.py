@@ -11,6 +11,7 @@ evaluation only use what ``World`` declares, so a new world is a new module and 
     cam = world.camera("front", 320, 240)       # intrinsics K (3, 3), extrinsics T_world_cam (4, 4)
     obs = world.step(action)                    # one control step, action (D,) of world.action_space
     world.success(), world.outcome(), world.decided()
+    world.robot_base                            # RobotBase: where the arm stands, which way it faces
 
 The world owns *what success is*: its task resolves the instruction's targets once per episode
 (``resolve_targets``), from its own vocabulary; no VLM backend decides it. The action space is
@@ -86,6 +87,38 @@ class ActionSpace:
         return out
 
 
+@dataclass(frozen=True)
+class RobotBase:
+    """Where the robot stands in a world: ``position (3,)`` of its base body, world metres, and
+    ``yaw`` [rad], the heading of the base's x axis (its forward) about world z (0 = world +x).
+
+    Worlds differ: the tabletop's base is the world origin facing +x; LIBERO's stands at about
+    x = -0.66 m. Directions a person gives ("the front of the stove", "push it left") are in this
+    frame, so a world measures it from its model (``of_body``) and the runner hands it on.
+    """
+
+    position: tuple[float, float, float]
+    yaw: float = 0.0
+
+    def __post_init__(self) -> None:
+        p = tuple(float(v) for v in np.asarray(self.position, dtype=np.float64).reshape(-1))
+        if len(p) != 3 or not np.isfinite(p).all() or not np.isfinite(self.yaw):
+            raise ValueError(f"a robot base needs a finite (3,) position and yaw, got {self.position}, {self.yaw}")
+        object.__setattr__(self, "position", p)
+        object.__setattr__(self, "yaw", float(self.yaw))
+
+    @classmethod
+    def of_body(cls, model, data, body: str) -> RobotBase:
+        """The pose of MuJoCo body ``body`` in ``data`` (after a forward pass): its origin and
+        the heading of its x axis projected on the floor."""
+        b = model.body(body).id
+        x_axis = data.xmat[b].reshape(3, 3)[:, 0]
+        return cls(tuple(data.xpos[b]), float(np.arctan2(x_axis[1], x_axis[0])))
+
+
+ROBOT_AT_ORIGIN = RobotBase((0.0, 0.0, 0.0))  # the tabletop's; what a request or recording without one means
+
+
 @runtime_checkable
 class World(Protocol):
     """One scene with a task, as the runner drives it (see the module docstring).
@@ -99,6 +132,7 @@ class World(Protocol):
         perception keeps keypoints in (the table in front of the robot).
     control_dt: seconds one ``step`` lasts on the robot (what a chunk's compute time is
         measured against).
+    robot_base: ``RobotBase``, the arm's base pose measured from the model.
     """
 
     task: object
@@ -113,6 +147,8 @@ class World(Protocol):
     def geom_to_object(self) -> dict[int, str]: ...
     @property
     def cameras(self) -> tuple[str, ...]: ...
+    @property
+    def robot_base(self) -> RobotBase: ...
     def observation(self) -> dict[str, np.ndarray]: ...
     def step(self, action: np.ndarray) -> dict[str, np.ndarray]: ...
     def camera(self, name: str, width: int, height: int): ...

@@ -37,7 +37,7 @@ import numpy as np
 import torch
 
 from perception.pipeline import Keypoints, perceive
-from sim.world import ActionSpace
+from sim.world import ROBOT_AT_ORIGIN, ActionSpace, RobotBase
 from vls.run_config import RunConfig
 
 logger = logging.getLogger(__name__)
@@ -229,8 +229,10 @@ class SteeredAgent:
     # ------------------------------------------------------------------------------ episode
     def start(self, instruction: str, look: Look, objects: dict[str, str],
               geom_to_object: dict[int, str], *, stage_image: Callable[[], np.ndarray],
-              look_again: Callable[[], Look]) -> EpisodeStart:
-        """Perceive the first look, generate the reward programs and set up the controller."""
+              look_again: Callable[[], Look],
+              robot_base: RobotBase = ROBOT_AT_ORIGIN) -> EpisodeStart:
+        """Perceive the first look, generate the reward programs and set up the controller.
+        ``robot_base``: the world's (directions in the instruction are the robot's)."""
         from perception.annotate import annotate
         from rewards.vlm import RewardGenerationFailed, RewardRequest
         from vls.controller import StageController
@@ -252,7 +254,8 @@ class SteeredAgent:
             try:
                 resp = self.vlm.generate_rewards(RewardRequest(
                     instruction, kp.xyz, kp.labels, annotated, horizon=self.policy.horizon,
-                    centres=kp.centres, extents=kp.extents))
+                    centres=kp.centres, extents=kp.extents, robot_base=list(robot_base.position),
+                    robot_yaw=robot_base.yaw))
                 self.program, self.stage_names = resp.program, list(resp.stages)
                 source, attempts = resp.source, resp.attempts
             except RewardGenerationFailed as exc:

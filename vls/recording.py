@@ -8,7 +8,8 @@ and traces, the VLM exchanges, the reward programs, the stage events and the out
 File layout (``FORMAT = "vls-episode"``, ``FORMAT_VERSION``)::
 
     /                        attrs: format, format_version, vls_version, created, sha256, manifest
-    /meta                    config (JSON), task, instruction, method, seed, ...
+    /meta                    config (JSON), task, instruction, method, seed, robot_base
+                             {position [x, y, z] m, yaw rad} (absent in older recordings), ...
     /perception/00000/       rgb (H,W,3) uint8, depth (H,W) float32 m, seg (H,W) int32,
                              K (3,3), T_world_cam (4,4), keypoints (K,3), labels, pixels, step
     /steps/                  obs/<key> (N, ...), action (N, D), qpos (N, nq), qvel (N, nv)

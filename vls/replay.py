@@ -5,7 +5,8 @@
 1. perception on the recorded camera frames and camera parameters (must give the recorded
    keypoints);
 2. reward generation through the ``replay`` VLM backend answering from the recorded transcript,
-   so the same program source passes the sandbox again;
+   so the same program source passes the sandbox again; the request carries the recorded robot
+   base (``meta/robot_base``; a recording from before it had none: the origin, facing +x);
 3. for every chunk, the same ``vls.agent.SteeredAgent`` that ``vls run`` drives, fed the
    recorded observation and per-chunk seed; its controller is fed the recomputed chunk rewards,
    the recorded gripper state, the recorded stage-query images and the recorded later looks.
@@ -29,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from sim.world import ROBOT_AT_ORIGIN, RobotBase
 from vls.agent import Look, SteeredAgent, uses_rewards
 from vls.recording import Recording, RecordingError, read_recording
 
@@ -55,6 +57,19 @@ def _look(rec: Recording, index: int) -> tuple[Look, dict]:
     cams = {n: SimpleNamespace(K=np.asarray(c["K"]), T_world_cam=np.asarray(c["T_world_cam"]))
             for n, c in p["camera"].items()}
     return Look(p["frames"], cams), p
+
+
+def _robot_base(rec: Recording) -> RobotBase:
+    """The world's robot base as recorded; the origin facing +x (the tabletop's) in a recording
+    made before the runner stored it."""
+    base = rec.meta.get("robot_base")
+    if base is None:
+        return ROBOT_AT_ORIGIN
+    try:
+        return RobotBase(base["position"], base["yaw"])
+    except (KeyError, TypeError, ValueError) as exc:
+        raise RecordingError(f"recording {rec.path}: meta/robot_base must be {{'position': [x, y, z], "
+                             f"'yaw': radians}}, got {base!r}") from exc
 
 
 def _same_keypoints(kp, recorded: dict) -> bool:
@@ -135,7 +150,7 @@ def replay_episode(folder: str | Path, overrides: list[str] | None = None, *, de
     first, p0 = _look(rec, 0)
     g2o = {int(k): v for k, v in p0["keypoints"]["geom_to_object"].items()}
     start = agent.start(meta["instruction"], first, rec.meta["objects"], g2o, stage_image=stage_image,
-                        look_again=look_again)
+                        look_again=look_again, robot_base=_robot_base(rec))
     perception_identical = _same_keypoints(start.keypoints, p0["keypoints"])
     recorded_source = rec["programs"][0]["source"] if rec["programs"] else None
     program_identical = start.source == recorded_source

@@ -164,6 +164,7 @@ def _drive(cfg: RunConfig, seed: int, parts: Parts, world, recorder_cls) -> Epis
         "action_steps": int(agent.n_exec), "max_steps": int(max_steps), "threads": cfg.threads,
         "steering": to_dict(agent.steer_cfg), "controller": to_dict(agent.ctrl_cfg),
         "objects": dict(world.objects), "action_space": world.action_space.kind,
+        "robot_base": {"position": list(world.robot_base.position), "yaw": world.robot_base.yaw},
     })
     video = _Video(cfg, world) if cfg.video.enabled else None
     step = 0
@@ -174,7 +175,8 @@ def _drive(cfg: RunConfig, seed: int, parts: Parts, world, recorder_cls) -> Epis
 
     first = look_at(world, cfg)
     start = agent.start(instruction, first, dict(world.objects), dict(world.geom_to_object),
-                        stage_image=stage_image, look_again=lambda: look_at(world, cfg))
+                        stage_image=stage_image, look_again=lambda: look_at(world, cfg),
+                        robot_base=world.robot_base)
     _record_look(rec, 0, first, start.keypoints, world)
     if start.source is not None:
         rec.programs.append({"source": start.source, "stages": start.stages, "attempts": start.attempts,

@@ -12,7 +12,7 @@ keypoints' mean); ``ground(words, scene)`` finds the one object a noun phrase na
   "next to / beside / near / by / closest to A" (closest to A), "on / on top of A" (above A,
   closest), "in / inside A" (closest in 3D), "from / at the table centre" (closest to the table's
   centre: the "table" object where labelled, else the middle of all objects), "left / right /
-  front / back" (robot frame: +y is left, front is nearest the robot base at the world origin);
+  front / back" (the request's robot frame: left along the robot's left, front nearest its base);
 - parts: "the top drawer of the wooden cabinet", "the stove's knob": a label holding the part's
   words where perception labels parts, else the owner's keypoints in the named height band
   (top / middle / bottom third) or all of them.
@@ -113,6 +113,13 @@ class Scene:
             return self.centre(tables[0])
         return np.mean([self.centre(o) for o in self.objects if o not in tables], axis=0)
 
+    def toward_robot(self, p: np.ndarray) -> np.ndarray:
+        """Unit horizontal vector (3,) from ``p`` (3,) toward the robot base; the robot's backward
+        where ``p`` stands over the base."""
+        d = -(np.asarray(p[:2], dtype=float) - self.request.robot_base[:2])
+        n = float(np.linalg.norm(d))
+        return -self.request.robot_forward + 0.0 if n < 1e-6 else np.array([d[0] / n, d[1] / n, 0.0])
+
     def radius(self, name: str) -> float:
         idx = self.indices(name)
         return float(np.linalg.norm(self.kp[idx, :2] - self.centre(name)[:2], axis=1).max())
@@ -211,14 +218,16 @@ def ground(words: list[str], scene: Scene, instruction: str, exclude: set[str] =
 
 
 def _by_side(side: str, cands: list[str], scene: Scene) -> str:
+    """The candidate farthest to the robot's left / right, or nearest / farthest from its base."""
     c = {o: scene.centre(o) for o in cands}
+    left, base = scene.request.robot_left, np.asarray(scene.request.robot_base)
     if side in ("left", "leftmost"):
-        return max(cands, key=lambda o: c[o][1])
+        return max(cands, key=lambda o: float(c[o] @ left))
     if side in ("right", "rightmost"):
-        return min(cands, key=lambda o: c[o][1])
+        return min(cands, key=lambda o: float(c[o] @ left))
     if side in ("front", "frontmost", "nearest", "closest", "near"):
-        return min(cands, key=lambda o: float(np.linalg.norm(c[o][:2])))
-    return max(cands, key=lambda o: float(np.linalg.norm(c[o][:2])))
+        return min(cands, key=lambda o: float(np.linalg.norm(c[o][:2] - base[:2])))
+    return max(cands, key=lambda o: float(np.linalg.norm(c[o][:2] - base[:2])))
 
 
 def _by_relation(rel: str, rest: list[str], cands: list[str], scene: Scene, instruction: str) -> str:

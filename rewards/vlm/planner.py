@@ -13,9 +13,10 @@ put the bowl inside") and composes typed terms (``rewards.vlm.spec``) for each g
 | push | push / slide / shove X (forward, back, left, right, to / toward Y, to the front of Y) | reach behind X; push X |
 
 Objects are named through ``grounding`` (labels, relations such as "between the plate and the
-ramekin", "next to the cookie box", "on the stove", parts). Directions use the robot frame the
-worlds share: x forward, y left, z up, the robot base at the world origin; "the front of Y" is
-Y's side facing the robot.
+ramekin", "next to the cookie box", "on the stove", parts). Directions are the robot's, from
+the request's ``robot_base`` and ``robot_yaw`` (worlds differ: the tabletop's base is the world
+origin, LIBERO's stands at x = -0.66 m): "the front of Y" is Y's side facing the robot base,
+"forward" / "back" away from / toward the base, "left" / "right" along the robot's left axis.
 
 Anything else raises ``VLMCannotAnswer`` with ``UNDERSTOOD``: the runner then runs the episode
 unsteered and counts it. The planner never decides success: the world's task does.
@@ -296,17 +297,11 @@ def _what(g: Grounded, scene: Scene) -> str:
     return g.name
 
 
-def _front_dir(p: np.ndarray) -> np.ndarray:
-    """Unit horizontal vector from ``p`` toward the robot base (world origin)."""
-    d = -np.asarray(p[:2], dtype=float)
-    n = float(np.linalg.norm(d))
-    return np.array([-1.0, 0.0, 0.0]) if n < 1e-6 else np.array([d[0] / n, d[1] / n, 0.0])
-
-
 def _opening(g: Grounded, scene: Scene) -> tuple[np.ndarray, bool]:
     """(unit horizontal direction (3,) the drawer or door ``g`` opens in, read from a labelled
     handle?): from its owner's centre out through the handle (a handle sits on the face that
-    opens), else toward the robot base (``_front_dir``, for the owner's keypoints in a band)."""
+    opens), else toward the robot base (``Scene.toward_robot``, for the owner's keypoints in a
+    band)."""
     owner = owner_of(g.name, scene)
     if owner is not None:
         d = scene.at(g) - scene.centre(owner)
@@ -314,7 +309,7 @@ def _opening(g: Grounded, scene: Scene) -> tuple[np.ndarray, bool]:
         n = float(np.linalg.norm(d))
         if n > 1e-3:
             return d / n, True
-    return _front_dir(scene.centre(g.name)), False
+    return scene.toward_robot(scene.centre(g.name)), False
 
 
 def _push_direction(goal: Goal, scene: Scene, instruction: str) -> tuple[np.ndarray, float]:
@@ -331,7 +326,7 @@ def _push_direction(goal: Goal, scene: Scene, instruction: str) -> tuple[np.ndar
         ref_g = ground(target_words, scene, instruction, exclude={goal.obj.name})
         ref = scene.at(ref_g)
         if front:
-            ref = ref + _front_dir(ref) * (scene.radius(ref_g.name) + FRONT_GAP_M)
+            ref = ref + scene.toward_robot(ref) * (scene.radius(ref_g.name) + FRONT_GAP_M)
         d = ref - p
         d[2] = 0.0
         dist = float(np.linalg.norm(d))
@@ -340,13 +335,13 @@ def _push_direction(goal: Goal, scene: Scene, instruction: str) -> tuple[np.ndar
         return d / dist, float(np.clip(dist, 0.02, 0.5))
     kind = DIRECTIONS[named[0]] if named else "away"
     if kind == "left":
-        d = np.array([0.0, 1.0, 0.0])
+        d = scene.request.robot_left
     elif kind == "right":
-        d = np.array([0.0, -1.0, 0.0])
+        d = -scene.request.robot_left + 0.0  # + 0.0: no -0.0 entries in the printed plan
     elif kind == "toward":
-        d = _front_dir(p)
+        d = scene.toward_robot(p)
     else:
-        d = -_front_dir(p)
+        d = -scene.toward_robot(p)
     return d, 0.10
 
 

@@ -106,6 +106,13 @@ def object_centres(centres: dict[str, list[float]]) -> str:
     return "\n".join(f"- {name}: [{x:.3f}, {y:.3f}, {z:.3f}]" for name, (x, y, z) in centres.items())
 
 
+def robot_frame(request: RewardRequest) -> str:
+    """Where the robot stands and faces, in the words the templates use (world metres)."""
+    (x, y, z), (fx, fy, _), (lx, ly, _) = request.robot_base, request.robot_forward, request.robot_left
+    return (f"base at [{x:.3f}, {y:.3f}, {z:.3f}], facing [{fx:.2f}, {fy:.2f}, 0.00] (its forward); "
+            f"its left is [{lx:.2f}, {ly:.2f}, 0.00]")
+
+
 def render_reward_prompt(request: RewardRequest, patterns: list[str] | tuple[str, ...],
                          with_image: bool = True) -> str:
     """The full reward-generation prompt for ``request`` (the image travels beside the text)."""
@@ -121,6 +128,7 @@ def render_reward_prompt(request: RewardRequest, patterns: list[str] | tuple[str
         "keypoint_object_map": keypoint_object_map(request.labels),
         "keypoint_positions": keypoint_positions(request.keypoints, request.labels),
         "object_centres": object_centres(request.centres),
+        "robot_frame": robot_frame(request),
         "horizon": str(request.horizon),
         "task_patterns": task_patterns(patterns),
         "image_note": image_note,
@@ -141,6 +149,7 @@ def render_spec_prompt(request: RewardRequest, with_image: bool = True) -> str:
         "keypoint_object_map": keypoint_object_map(request.labels),
         "keypoint_positions": keypoint_positions(request.keypoints, request.labels),
         "object_centres": object_centres(request.centres),
+        "robot_frame": robot_frame(request),
         "image_note": image_note,
     }
     return render_template(load_template(SPEC_TEMPLATE), values, SPEC_TEMPLATE)

@@ -47,6 +47,11 @@ class RewardRequest:
         (perception's ``Keypoints.extents``); empty when unknown. It is not shown to the model:
         compiling a typed spec reads it (a grasp of an object wider than the hand pinches its
         rim, ``rewards.vlm.spec``).
+    robot_base: (3,) world metres, where the robot's base stands (the world's
+        ``robot_base.position``); default the origin, the tabletop's (and old recordings').
+    robot_yaw: radians about world z, the way the robot faces (its forward; 0 = world +x).
+        Directions in an instruction ("the front of the stove", "push it left") are read in
+        this frame.
     """
 
     instruction: str
@@ -56,6 +61,8 @@ class RewardRequest:
     horizon: int = 16
     centres: dict[str, list[float]] = field(default_factory=dict)
     extents: dict[str, list[float]] = field(default_factory=dict)
+    robot_base: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    robot_yaw: float = 0.0
 
     def __post_init__(self) -> None:
         if not isinstance(self.instruction, str) or not self.instruction.strip():
@@ -76,6 +83,13 @@ class RewardRequest:
         self.annotated_image = check_image(self.annotated_image, "RewardRequest.annotated_image")
         self.centres = self._per_object("centres", self.centres)
         self.extents = self._per_object("extents", self.extents)
+        base = np.asarray(_to_numpy(self.robot_base), dtype=np.float64)
+        if base.shape != (3,) or not np.isfinite(base).all():
+            raise ValueError(f"RewardRequest.robot_base must be 3 finite numbers (world metres), got {base.tolist()}")
+        self.robot_base = base.tolist()
+        self.robot_yaw = float(self.robot_yaw)
+        if not np.isfinite(self.robot_yaw):
+            raise ValueError(f"RewardRequest.robot_yaw must be a finite angle in radians, got {self.robot_yaw}")
 
     def _per_object(self, what: str, values) -> dict[str, list[float]]:
         """``{name: 3 finite floats}`` for objects that label a keypoint; ValueError otherwise."""
@@ -93,6 +107,16 @@ class RewardRequest:
     @property
     def num_keypoints(self) -> int:
         return len(self.keypoints)
+
+    @property
+    def robot_forward(self) -> np.ndarray:
+        """The robot's forward, a unit horizontal vector (3,) (world +x at yaw 0)."""
+        return np.array([np.cos(self.robot_yaw), np.sin(self.robot_yaw), 0.0]) + 0.0  # + 0.0: no -0.0
+
+    @property
+    def robot_left(self) -> np.ndarray:
+        """The robot's left, a unit horizontal vector (3,) (world +y at yaw 0, exactly [0, 1, 0])."""
+        return np.array([-np.sin(self.robot_yaw), np.cos(self.robot_yaw), 0.0]) + 0.0
 
 
 @dataclass

@@ -44,7 +44,7 @@ import numpy as np
 from sim.camera import CameraParams, camera_params
 from sim.libero.parts import fixture_parts
 from sim.tasks import Task
-from sim.world import ActionSpace
+from sim.world import ActionSpace, RobotBase
 
 logger = logging.getLogger(__name__)
 
@@ -161,6 +161,12 @@ class LiberoWorld:
     @property
     def control_dt(self) -> float:
         return CONTROL_DT
+
+    @property
+    def robot_base(self) -> RobotBase:
+        """The arm's base body (robosuite's ``robot0_base``) as the model places it: about
+        (-0.66, 0, 0.91) facing +x, not the world origin."""
+        return RobotBase.of_body(self.model, self.data, self.inner.robots[0].robot_model.root_body)
 
     def reset(self, seed: int = 0, *, init_state: int | None = None,
               targets: dict[str, str] | str | None = None) -> dict[str, np.ndarray]:

@@ -175,6 +175,21 @@ def test_reward_prompt_holds_the_query_facts_and_no_placeholders():
     assert "- red cube: [0.500, -0.100, 0.020]" in with_centres and "not estimated" not in with_centres
 
 
+def test_prompts_state_where_the_robot_stands_and_faces():
+    from rewards.vlm.prompting import render_spec_prompt
+
+    origin = RewardRequest("touch", KEYPOINTS, LABELS, None, 16)
+    assert origin.robot_base == [0.0, 0.0, 0.0] and origin.robot_yaw == 0.0  # the default: the tabletop's
+    libero = RewardRequest("touch", KEYPOINTS, LABELS, None, 16, robot_base=[-0.66, 0.0, 0.912])
+    for text in (render_reward_prompt(libero, []), render_spec_prompt(libero)):
+        assert ("Robot: base at [-0.660, 0.000, 0.912], facing [1.00, 0.00, 0.00] (its forward); "
+                "its left is [0.00, 1.00, 0.00]") in text
+    assert "Robot: base at [0.000, 0.000, 0.000]" in render_spec_prompt(origin)
+    for bad in ({"robot_base": [0.0, 0.0]}, {"robot_base": [0.0, float("nan"), 0.0]}, {"robot_yaw": float("inf")}):
+        with pytest.raises(ValueError, match="robot_"):
+            RewardRequest("touch", KEYPOINTS, LABELS, None, 16, **bad)
+
+
 def test_stage_prompt_trigger_words_and_images():
     req = StageRequest("put the red cube on the plate", ["grasp the red cube", "place it"], 1,
                        "gripper", 0.4, gripper_closed=True, gripper_opening=0.02, labels=LABELS,

@@ -7,6 +7,8 @@ init state 10 (front + wrist cameras, oracle masks)."""
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -144,3 +146,23 @@ def test_the_pull_rewards_the_handle_end_point_wherever_the_chunk_starts():
     at_end = (anchor + out * OPEN_DISTANCE_M).expand(16, 3)
     r_on, r_back, r_end = (float(prog.reward(2, kp, t[None])) for t in (on, back, at_end))
     assert r_end == pytest.approx(0.0, abs=1e-6) and r_on > r_back
+
+
+LIBERO_BASE = [-0.66, 0.0, 0.912]  # libero_goal's robot0_base (LiberoWorld.robot_base, measured)
+
+
+def test_the_front_of_the_stove_is_its_side_facing_the_robot():
+    """libero_goal/5: the robot stands at x = -0.66, so the plate is pushed to the stove's side
+    facing that base; with the robot assumed at the world origin it went to the far side."""
+    def push_target(req) -> np.ndarray:
+        push = plan(req)[0]["stages"][1]["terms"][0]
+        assert push["type"] == "push"
+        return np.asarray(GOAL["plate"]["centre"][:2]) + np.asarray(push["direction"][:2]) * push["distance_m"]
+
+    req = request("push the plate to the front of the stove")
+    stove, base = np.asarray(GOAL["stove"]["centre"][:2]), np.asarray(LIBERO_BASE[:2])
+    toward = (base - stove) / np.linalg.norm(base - stove)
+    here = push_target(dataclasses.replace(req, robot_base=LIBERO_BASE))
+    np.testing.assert_allclose((here - stove) / np.linalg.norm(here - stove), toward, atol=1e-3)
+    assert np.linalg.norm(here - base) < np.linalg.norm(stove - base)
+    assert (push_target(req) - stove) @ toward < 0       # the origin's frame: the side away from it

@@ -2,6 +2,9 @@
 parts, open / turn on / push, compositions), refusals that say what it understands, and the
 held-out instruction set (plan level, no sandbox)."""
 
+import dataclasses
+
+import numpy as np
 import pytest
 from test_vlm_mock import KEYPOINTS, LABELS, OBJECTS, PLACE, TOUCH  # noqa: E402  (tests/rewards on sys.path)
 
@@ -99,3 +102,27 @@ def test_heldout_set_at_plan_level():
         right += (not item.get("refuse") and first == item["object"]
                   and item.get("destination", item["object"]) == last)
     assert right / len(data["items"]) >= 0.95
+
+
+def test_directions_are_the_robots_from_the_request():
+    """Left, forward and "the left / front bowl" follow the request's robot base and heading;
+    the default (the origin, facing +x) keeps the tabletop's plain axes exactly."""
+    def push(text, **robot):
+        req = dataclasses.replace(scene_request(SPATIAL, text), **robot)
+        return plan(req)[0]["stages"][1]["terms"][0]["direction"]
+
+    assert push("push the plate to the left") == [0.0, 1.0, 0.0]
+    assert push("push the plate to the right") == [0.0, -1.0, 0.0]
+    facing_y = {"robot_base": [0.5, -0.6, 0.9], "robot_yaw": np.pi / 2}     # the robot faces +y
+    np.testing.assert_allclose(push("push the plate to the left", **facing_y), [-1, 0, 0], atol=1e-4)
+    np.testing.assert_allclose(push("push the plate forward", **facing_y), [0, 1, 0], atol=1e-4)
+    np.testing.assert_allclose(push("push the plate back", **facing_y), [0, -1, 0], atol=1e-4)
+
+    def bowl(text, **robot):
+        req = dataclasses.replace(scene_request(SPATIAL, text), **robot)
+        return first_and_last(plan(req)[0])[0]
+
+    # bowl 1 at (0.50, 0.05), bowl 2 at (0.62, -0.20)
+    assert bowl("put the front bowl on the plate") == "akita black bowl 1"
+    assert bowl("put the front bowl on the plate", robot_base=[0.62, -0.6, 0.9]) == "akita black bowl 2"
+    assert bowl("put the left bowl on the plate", robot_base=[0.5, 0.9, 0.9], robot_yaw=-np.pi / 2) == "akita black bowl 2"

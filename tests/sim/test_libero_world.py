@@ -73,6 +73,16 @@ def test_world_protocol_names_and_observation(world):
     assert world.init_index == 0 and world.task.horizon == 220
 
 
+def test_robot_base_is_measured_from_the_model(world):
+    """LIBERO's robot does not stand at the world origin: robosuite mounts robot0_base at about
+    (-0.66, 0, 0.91), facing +x, and the world reads it from the model."""
+    base = world.robot_base
+    body = world.model.body("robot0_base").id
+    np.testing.assert_array_equal(base.position, world.data.xpos[body])
+    np.testing.assert_allclose(base.position, [-0.66, 0.0, 0.912], atol=0.01)
+    assert base.yaw == pytest.approx(0.0, abs=1e-6)
+
+
 def test_masks_match_render_and_camera(world):
     frame = world.render("front", 160, 120)
     assert frame["rgb"].shape == (120, 160, 3) and frame["rgb"].dtype == np.uint8

@@ -24,6 +24,17 @@ def test_tabletop_is_a_world_with_a_joint_target_action_space():
     world.close()
 
 
+def test_tabletop_robot_base_is_measured_at_the_origin():
+    from sim.world import RobotBase
+
+    world = make_world("touch_cube", "none", seed=0)
+    base = world.robot_base
+    assert base == RobotBase((0.0, 0.0, 0.0), 0.0)            # link0 as the model places it
+    with pytest.raises(ValueError, match="finite"):
+        RobotBase((0.0, 0.0))
+    world.close()
+
+
 def test_action_space_limits_joint_steps_and_opens_the_gripper():
     space = make_world("touch_cube", "none", seed=0).action_space
     prev = np.zeros(7)

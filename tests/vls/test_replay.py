@@ -111,3 +111,43 @@ def test_overlapped_execution_continues_each_chunk_and_replays_exactly(run_dir, 
         np.testing.assert_allclose(chunks[i][:2], chunks[i - 1][start + n - 2:start + n], atol=1e-6)
     assert main(["replay", str(ep)]) == 0
     assert json.loads((ep / "replay.json").read_text())["identical"] is True
+
+
+def test_the_recorded_robot_base_reaches_the_request_and_old_recordings_replay(run_dir, tmp_path, monkeypatch,
+                                                                                caplog):
+    """A run records the world's robot base and replay asks the VLM with it again (the same
+    request hash, no fallback); a recording from before it was stored still replays exactly."""
+    from sim.env import TabletopEnv
+    from sim.world import RobotBase
+    from vls.recording import read_recording, write_recording
+    from vls.replay import replay_episode
+    from vls.run_config import build_run_config
+    from vls.runner import run_episodes
+
+    def without_robot_base(src, dst):
+        rec = read_recording(src / "recording.h5")
+        data = {**rec.data, "meta": {k: v for k, v in rec.meta.items() if k != "robot_base"}}
+        write_recording(dst / "recording.h5", data)
+        return dst
+
+    tabletop = run_dir / "episodes" / "0000"
+    assert read_recording(tabletop / "recording.h5").meta["robot_base"] == {"position": [0.0, 0.0, 0.0], "yaw": 0.0}
+    old = replay_episode(without_robot_base(tabletop, tmp_path / "old"))  # origin: the same prompt
+    assert old["identical"] and old["program_identical"]
+
+    elsewhere = RobotBase((-0.66, 0.0, 0.0), 0.0)
+    monkeypatch.setattr(TabletopEnv, "robot_base", property(lambda self: elsewhere))
+    rec0 = read_recording(tabletop / "recording.h5")
+    cfg = build_run_config(None, [f"policy={rec0.meta['config']['policy']}", "method=vls-no-fk",
+                                  "steering.batch_size=2", "steering.num_steps=2", "steering.mcmc_steps=1",
+                                  "max_steps=8", "video.enabled=false"])
+    run_episodes(cfg, tmp_path / "run", progress=False)
+    ep = tmp_path / "run" / "episodes" / "0000"
+    rec = read_recording(ep / "recording.h5")
+    assert rec.meta["robot_base"] == {"position": [-0.66, 0.0, 0.0], "yaw": 0.0}
+    assert "Robot: base at [-0.660, 0.000, 0.000]" in rec["vlm"][0]["prompt"]
+    caplog.set_level("WARNING", logger="rewards.vlm.replay")
+    assert replay_episode(ep)["identical"]
+    assert "differs from every recorded one" not in caplog.text          # the recorded request again
+    stripped = replay_episode(without_robot_base(ep, tmp_path / "stripped"))
+    assert stripped["identical"] and "differs from every recorded one" in caplog.text  # the origin's prompt
