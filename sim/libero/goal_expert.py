@@ -22,6 +22,9 @@ Skills, one per goal predicate:
   by the neck, boxes (cream cheese) across their short side; carried high enough to clear what
   lies under the path (vertical rays; an L-shaped path when a straight one passes over a tall
   fixture), lowered until the object's bottom nears the surface under it, released.
+- ``(On <bottle> <region of a wine rack>)``: pick it by the neck, turn the hand so the bottle
+  lies along the rack's sloped shelf (its bottom towards the lip the region sits on), lower it
+  onto the shelf along the board's normal, release, slide the hand off along the bottle.
 - ``(On <flat object> <table region>)`` or an instruction saying "push": push it with the
   closed fingers from behind, re-aiming at the goal every step.
 - ``(Turnon <stove>)``: pinch the knob's bar over its hinge and yaw the hand past LIBERO's
@@ -50,7 +53,7 @@ FINGER_TIP = 0.009               # EE point (grip site) above the fingertips [m]
 HAND_BOTTOM = 0.031              # EE point to the bottom of the hand (palm) [m]
 FINGER_OPEN_OUT = 0.053          # EE axis to an open finger's outer face [m]
 HAND_HALF = (0.10, 0.035)        # hand footprint half sizes: along / across the closing axis [m]
-SKILLS = ("open_drawer", "drawer_place", "place", "push", "turn_on")
+SKILLS = ("open_drawer", "drawer_place", "place", "rack_place", "push", "turn_on")
 
 
 # ---------------------------------------------------------------------------- goal parsing
@@ -99,6 +102,8 @@ def parse_goal(goal_state: list, objects: dict, fixtures: dict, regions: dict,
         on_table = parent is not None and fixture_of.get(parent) == "table"
         if re.search(r"\bpush", lang.lower()) or (on_table and "plate" in obj):
             return GoalSpec("push", obj=obj, target=target, fixture=parent)
+        if parent is not None and "rack" in fixture_of.get(parent, ""):
+            return GoalSpec("rack_place", obj=obj, target=target, fixture=parent)
         return GoalSpec("place", obj=obj, target=target, fixture=parent)
     raise ValueError(f"no skill for the goal {goal_state}")
 
@@ -135,6 +140,8 @@ class GoalExpertConfig:
     neck_below_top: float = 0.025
     box_grasp: float = 0.012
     push_height: float = -0.002
+    rack_up: float = 0.015
+    rack_side: float = 0.065
     pull_margin: float = 0.012
     twist: float = 0.35
     close_steps: int = 10
@@ -395,6 +402,8 @@ class GoalExpert:
             return self._clear_drawer_path(g.obj) + drawer + self._pick_place(g.obj, g.target, drawer=g.target)
         if g.skill == "place":
             return self._pick_place(g.obj, g.target)
+        if g.skill == "rack_place":
+            return self._rack_skill(g.obj, g.target, g.fixture)
         if g.skill == "push":
             return self._push_skill(g.obj, g.target)
         if g.skill == "turn_on":
@@ -588,19 +597,19 @@ class GoalExpert:
             return inside
         return lambda: self._site(target)[0][:2]
 
-    def _pick_place(self, obj: str, target: str, drawer: str | None = None) -> list[Phase]:
-        from scipy.spatial.transform import Rotation
-
+    def _pick(self, obj: str, place_xy: Callable[[], np.ndarray], drawer: str | None = None) -> list[Phase]:
+        """Approach, descend, close and lift ``obj`` (its grasp chosen for the place at
+        ``place_xy() -> (2,)``, lifted to the carry height of the route there). Leaves in ``mem``:
+        ``grasp_ee`` (EE at the close), ``z0`` (the object's bottom then), ``route``, ``hold``
+        (EE minus the object's centre, xy, once lifted) and ``yaw``."""
         cfg, w = self.cfg, self.world
         kind = self._grasp_kind(obj)
         body = w._by_libero[obj].body_id
         lo, hi = self._extent(obj)
         self.mem["obj_size"] = hi - lo
-        place_xy = self._place_xy(obj, target, drawer)
 
         def choose() -> None:
             lo, hi = self._extent(obj)
-            p = self._pos(obj)
             c = np.r_[(lo[:2] + hi[:2]) / 2, lo[2]]
             if kind == "rim":
                 best = None
@@ -628,7 +637,6 @@ class GoalExpert:
                 ee = np.r_[(lo[:2] + hi[:2]) / 2, lo[2] + cfg.box_grasp]
             self.mem["yaw"] = yaw
             self.mem["grasp"] = ee
-            self.mem["grasp_off"] = ee - p
             self.mem["z0"] = float(lo[2])
 
         def grasp_target() -> np.ndarray:
@@ -661,6 +669,29 @@ class GoalExpert:
 
         def close_enter() -> None:
             self.mem["grasp_ee"] = w.ee_position()
+
+        def approach_enter() -> None:
+            choose()
+            self.mem["approach_z"] = float(w.ee_position()[2])
+            self.mem["high_approach"] = drawer is not None
+            self.rot_ref = self.yaw_of(self.mem["yaw"])
+
+        return [
+            Phase("pick_approach", hover_target, -1.0, enter=approach_enter, transit=True, tol=0.01,
+                  max_steps=90),
+            self._move_to("pick_descend", grasp_target, -1.0, speed=0.6, max_steps=50),
+            Phase("pick_close", lambda: self.mem["grasp_ee"], 1.0, steps=cfg.close_steps, enter=close_enter),
+            Phase("pick_lift", lift_target, 1.0, enter=lift_enter, tol=0.012, max_steps=60,
+                  check=check_lift, retry="pick_approach"),
+        ]
+
+    def _pick_place(self, obj: str, target: str, drawer: str | None = None) -> list[Phase]:
+        """``_pick``, carry (through the route's via point), lower until the object's bottom
+        nears the surface under it, release, retreat."""
+        cfg, w = self.cfg, self.world
+        body = w._by_libero[obj].body_id
+        place_xy = self._place_xy(obj, target, drawer)
+        pick = self._pick(obj, place_xy, drawer)
 
         def via_target() -> np.ndarray:
             v = self.mem["route"]["via"]
@@ -695,19 +726,10 @@ class GoalExpert:
             lo, _ = self._extent(obj)
             return lo[2] - self.mem["surface"] < cfg.place_height + 0.004
 
-        def rot() -> Rotation:
-            return self.yaw_of(self.mem["yaw"])
-
         def release_enter() -> None:
             self.mem["release_ee"] = w.ee_position()
 
-        phases = [
-            Phase("pick_approach", hover_target, -1.0, rot=None, enter=choose, transit=True, tol=0.01,
-                  max_steps=90),
-            self._move_to("pick_descend", grasp_target, -1.0, speed=0.6, max_steps=50),
-            Phase("pick_close", lambda: self.mem["grasp_ee"], 1.0, steps=cfg.close_steps, enter=close_enter),
-            Phase("pick_lift", lift_target, 1.0, enter=lift_enter, tol=0.012, max_steps=60,
-                  check=check_lift, retry="pick_approach"),
+        return pick + [
             Phase("carry_via", via_target, 1.0, tol=0.015, check=check_held, retry="pick_approach",
                   transit=True, max_steps=80),
             Phase("carry", carry_target, 1.0, until=carry_done, check=check_held, retry="pick_approach",
@@ -719,17 +741,6 @@ class GoalExpert:
             Phase("place_retreat", lambda: self.mem["release_ee"] + np.array([0.0, 0.0, 0.07]), -1.0,
                   tol=0.015, max_steps=30),
         ]
-        # the approach turns the hand to the grasp's yaw (its rot is read after choose())
-        phases[0].rot = None
-        orig_enter = phases[0].enter
-
-        def approach_enter() -> None:
-            orig_enter()
-            self.mem["approach_z"] = float(w.ee_position()[2])
-            self.mem["high_approach"] = drawer is not None
-            self.rot_ref = rot()
-        phases[0].enter = approach_enter
-        return phases
 
     def _body_size(self, obj: str) -> np.ndarray:
         """Extent ``(3,)`` of the object's collision/visual meshes in its own body frame."""
@@ -807,6 +818,95 @@ class GoalExpert:
         via = pts[1] if len(pts) == 3 else pts[0]
         logger.debug("route %s top %.3f carry_z %.3f", name, top, carry_z)
         return {"carry_z": float(min(carry_z, 1.42)), "via": np.asarray(via, dtype=float), "name": name}
+
+    # ------------------------------------------------------------------ skill: rack
+    def _shelf(self, region: str, fixture: str) -> dict:
+        """The sloped board of ``fixture`` under the region's site (the box geom with the
+        largest face whose mid-plane passes within 2 cm of the site): ``n`` its upward normal,
+        ``up`` the uphill direction in its plane, ``along`` its horizontal axis (unit (3,)), and
+        ``lip`` the point of its top face under the site (3,) [m]."""
+        import mujoco
+
+        w = self.world
+        m, d = w.model, w.data
+        site, _ = self._site(region)
+        owner = self._obj(fixture)
+        best = None
+        for g, o in w.geom_owners.items():
+            if o != owner or m.geom_type[g] != mujoco.mjtGeom.mjGEOM_BOX or not m.geom_contype[g]:
+                continue
+            R, size = d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
+            k = int(np.argmin(size))
+            n = R[:, k] * np.sign(R[2, k])
+            height = float((site - d.geom_xpos[g]) @ n)
+            area = float(np.prod(np.delete(size, k)))
+            if abs(height) < 0.02 and (best is None or area > best[0]):
+                best = (area, g, k, n, height)
+        if best is None:
+            raise ValueError(f"no board of {fixture!r} under {region!r}")
+        _, g, k, n, height = best
+        R = d.geom_xmat[g].reshape(3, 3)
+        in_plane = [R[:, i] for i in range(3) if i != k]
+        along = min(in_plane, key=lambda v: abs(v[2]))
+        up = np.cross(n, along)
+        up = up * np.sign(up[2])
+        lip = site - n * (height - m.geom_size[g][k])
+        return {"n": n, "up": up, "along": along, "lip": lip}
+
+    def _rack_skill(self, obj: str, target: str, fixture: str) -> list[Phase]:
+        """Lay a bottle on a rack's sloped shelf: pick it by the neck, turn the hand so that the
+        bottle's axis runs up the slope (its bottom towards the lip), bring its bottom above the
+        shelf ``rack_up`` up from the lip, lower it along the board's normal until it touches the
+        rack, release, slide the hand off along the bottle's axis."""
+        from scipy.spatial.transform import Rotation
+
+        cfg, w = self.cfg, self.world
+        sh = self._shelf(target, fixture)
+        n, up = sh["n"], sh["up"]
+        r = self._radius(obj)
+        side = float(np.sign((self._pos(obj) - sh["lip"]) @ sh["along"]) or 1.0)
+        bottom = sh["lip"] + up * cfg.rack_up + n * (r + 0.004) + sh["along"] * side * cfg.rack_side
+        pick = self._pick(obj, lambda: bottom[:2])
+        z = np.array([0.0, 0.0, 1.0])
+        tilt = np.cross(z, up)
+        tilt = Rotation.from_rotvec(tilt / np.linalg.norm(tilt) * np.arccos(np.clip(z @ up, -1, 1)))
+
+        def laid_rot() -> Rotation:
+            return tilt * self.yaw_of(self.mem["yaw"])
+
+        def bottle_to(point: np.ndarray) -> np.ndarray:
+            # the EE target that brings the bottle's origin (its bottom) to ``point``
+            return w.ee_position() + point - self._pos(obj)
+
+        def touching() -> bool:
+            return self._touching(obj, fixture)
+
+        def release_enter() -> None:
+            self.mem["release_ee"] = w.ee_position()
+
+        return pick + [
+            Phase("rack_tilt", lambda: np.r_[self.mem["grasp_ee"][:2], self.mem["route"]["carry_z"]], 1.0,
+                  rot=laid_rot, tol=0.015, max_steps=60),
+            Phase("rack_above", lambda: bottle_to(bottom + n * 0.05), 1.0, tol=0.008, max_steps=90,
+                  transit=True),
+            Phase("rack_lower", lambda: bottle_to(bottom - n * 0.01), 1.0, until=touching, speed=0.3,
+                  max_steps=40),
+            Phase("rack_release", lambda: self.mem["release_ee"], -1.0, steps=cfg.release_steps,
+                  enter=release_enter),
+            Phase("rack_retreat", lambda: self.mem["release_ee"] + up * 0.06 + z * 0.03, -1.0,
+                  tol=0.015, max_steps=30),
+        ]
+
+    def _touching(self, obj: str, fixture: str) -> bool:
+        """Whether a collision geom of ``obj`` touches one of ``fixture`` (LIBERO ids)."""
+        w = self.world
+        owners = w.geom_owners
+        a, b = self._obj(obj), self._obj(fixture)
+        for c in w.data.contact[: w.data.ncon]:
+            pair = {owners.get(int(c.geom1)), owners.get(int(c.geom2))}
+            if pair == {a, b}:
+                return True
+        return False
 
     # ------------------------------------------------------------------ skill: push
     def _push_goal(self, obj: str, target: str) -> np.ndarray:

@@ -29,7 +29,7 @@ EXPECTED = {
     6: ("place", "cream_cheese_1", "akita_black_bowl_1"),
     7: ("turn_on", None, None),
     8: ("place", "akita_black_bowl_1", "plate_1"),
-    9: ("place", "wine_bottle_1", "wine_rack_1_top_region"),
+    9: ("rack_place", "wine_bottle_1", "wine_rack_1_top_region"),
 }
 
 
