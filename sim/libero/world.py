@@ -262,16 +262,19 @@ class LiberoWorld:
             chosen = dict(targets)
         else:
             raise ValueError(f"targets must be a dict, 'goal' or 'random', got {targets!r}")
-        instruction = self._instruction_arg or self.bddl_instruction
+        instruction = self._instruction_arg or self.benchmark_instruction
         return Task(name=self.task_name, instruction=instruction, targets=chosen, horizon=self._horizon)
 
     @property
-    def bddl_instruction(self) -> str:
-        """The instruction of the BDDL problem the scene was built from. LIBERO-PRO's ``_task``
-        and ``_lan`` variants rewrite it (``libero_goal_task/0`` opens the *bottom* drawer)
-        while their benchmark entries keep the original suite's ``language``."""
+    def benchmark_instruction(self) -> str:
+        """The instruction the benchmark gives. LIBERO's is its task's ``language`` (from the BDDL
+        file's name; the file's own ``:language`` line is a different phrasing). LIBERO-PRO's
+        ``_lan`` and ``_task`` variants keep the file names and put their new instruction in the
+        ``:language`` line (``libero_goal_task/0`` opens the *bottom* drawer), so theirs is that."""
+        if not self.suite.endswith(("_lan", "_task")):
+            return self.bench_task.language
         words = self.inner.parsed_problem.get("language_instruction") or self.bench_task.language
-        return words if isinstance(words, str) else " ".join(words)
+        return (words if isinstance(words, str) else " ".join(words)).lower()
 
     def step(self, action: np.ndarray) -> dict[str, np.ndarray]:
         """One 20 Hz control step of ``action (7,)`` (clipped to [-1, 1])."""

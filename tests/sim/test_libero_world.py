@@ -234,7 +234,8 @@ def test_vls_demos_records_a_libero_task(tmp_path, capsys):
 
 def test_pro_task_variants_say_their_own_instruction():
     """LIBERO-PRO's ``_task`` variant of libero_goal/0 opens the bottom drawer, and its benchmark
-    entry still reads "open the middle drawer": the world's instruction is the BDDL's."""
+    entry still reads "open the middle drawer": its instruction is its BDDL's ``:language``. The
+    base suite's is the benchmark's (its ``:language`` says "the middle layer of the drawer")."""
     require_libero()
     os.environ.setdefault("MUJOCO_GL", "egl")
     from sim.libero.world import LiberoWorld
@@ -246,3 +247,8 @@ def test_pro_task_variants_say_their_own_instruction():
         assert w._goal() == [["open", "wooden_cabinet_1_bottom_region"]]
     finally:
         w.close()
+    base = LiberoWorld("libero_goal", 0)
+    try:
+        assert base.task.instruction == "open the middle drawer of the cabinet"
+    finally:
+        base.close()
