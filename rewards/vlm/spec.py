@@ -175,7 +175,8 @@ def _object_indices(request: RewardRequest, name: str) -> list[int]:
 
 def _centre_offset(kp: np.ndarray, idx: list[int], centre: list[float] | None) -> tuple[np.ndarray, str]:
     """(centre (3,), source text adding it to the mean of keypoints ``idx``): the object's
-    estimated centre where the request has one, else the keypoint mean itself (no text)."""
+    estimated centre where the request has one, else the keypoint mean itself (no text). The
+    text ends in a comment: any further term goes before it (``_shifted``)."""
     mean = kp[idx].mean(axis=0)
     if centre is None:
         return mean, ""
@@ -183,6 +184,13 @@ def _centre_offset(kp: np.ndarray, idx: list[int], centre: list[float] | None) -
     return np.asarray(centre, dtype=np.float64), (
         f" + torch.tensor([{dx:.4f}, {dy:.4f}, {dz:.4f}], device=keypoints.device)"
         "  # to the estimated centre")
+
+
+def _shifted(offset: str, by: np.ndarray) -> str:
+    """``offset`` (from ``_centre_offset``) with ``+ by (3,)`` put in front of it, not after
+    its trailing comment (where it was commented out: traced, a push reached the plate's centre
+    instead of behind it, experiments/029-libero-goal session 4)."""
+    return f" + {_vec(np.asarray(by, dtype=float))}" + offset
 
 
 def _vec(v: np.ndarray) -> str:
@@ -329,7 +337,7 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
         if term.get("at") == "centre":
             _, offset = _centre_offset(kp, idx, centre_of)
         if "offset_m" in term:
-            offset += f" + {_vec(np.asarray(term['offset_m'], dtype=float))}"
+            offset = _shifted(offset, term["offset_m"])
         return weights + _REACH.format(idx=idx, offset=offset, s=s), \
             f"pull the trajectory to the centre of the {name}"
     if kind == "grasp":
@@ -361,7 +369,7 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
         held = term.get("held", held)
         dest_centre, offset = _centre_offset(kp, idx, centre_of)
         if "offset_m" in term:  # e.g. inside a drawer: behind the handle that names it
-            offset += f" + {_vec(np.asarray(term['offset_m'], dtype=float))}"
+            offset = _shifted(offset, term["offset_m"])
         grasp_height = _held_height(kp, request, held)
         if kind == "place" and term.get("relation", "on") == "in":
             # inside: the carried object's bottom just above the destination's centre height
@@ -378,7 +386,7 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
     if kind == "lift":
         centre, offset = _centre_offset(kp, idx, centre_of)
         up = np.array([0.0, 0.0, float(term.get("height_m", LIFT_M))])
-        return weights + _REACH.format(idx=idx, offset=offset + f" + {_vec(up)}", s=s), \
+        return weights + _REACH.format(idx=idx, offset=_shifted(offset, up), s=s), \
             f"lift: {up[2]:.3f} m above the {name}'s centre"
     # push / articulate / press: relative to the anchor (the object's centre or handle)
     centre, offset = _centre_offset(kp, idx, centre_of if kind == "push" else None)
@@ -402,7 +410,7 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
             # anchor asked every chunk to start back at the closed position: traced pulls
             # stalled short, experiments/029-libero-goal session 4)
             what = f"pull the {name} {dist:.3f} m along [{d[0]:.2f}, {d[1]:.2f}, {d[2]:.2f}]: to its end point"
-            return weights + _REACH.format(idx=idx, offset=offset + f" + {_vec(d * dist)}", s=s), what
+            return weights + _REACH.format(idx=idx, offset=_shifted(offset, d * dist), s=s), what
     return weights + _PATH.format(idx=idx, offset=offset, start=_vec(start), end=_vec(end),
                                   what=what, s=s), what
 

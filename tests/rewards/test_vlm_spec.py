@@ -201,3 +201,19 @@ def test_a_grasp_of_an_object_wider_than_the_hand_pinches_its_rim():
     rim_r, centre_r = prog.reward(1, kp_t, on_rim), prog.reward(1, kp_t, centre)
     assert torch.allclose(rim_r, torch.zeros(5, dtype=torch.float64), atol=1e-6)
     assert float(centre_r) < -1e-3
+
+
+@pytest.mark.parametrize("term, shift", [
+    ({"type": "reach", "object": "red cube", "at": "centre", "offset_m": [-0.05, 0.0, 0.0]}, [-0.05, 0.0, 0.0]),
+    ({"type": "lift", "object": "red cube", "height_m": 0.1}, [0.0, 0.0, 0.1]),
+], ids=["reach_behind_the_centre", "lift_above_the_centre"])
+def test_a_term_shifted_from_an_estimated_centre_keeps_its_shift(term, shift):
+    """The centre's shift ends in a comment; a further shift written after it was commented
+    out, so these targets were the centre itself. The best point is the centre plus the shift."""
+    source = compile_spec({"stages": [{"description": "x", "terms": [term]}]}, REQ)
+    prog = compile_program(source, num_keypoints=len(KP), horizon=16)
+    kp = torch.tensor(KP, dtype=torch.float64)
+    target = torch.tensor(CENTRES["red cube"], dtype=torch.float64) + torch.tensor(shift, dtype=torch.float64)
+    at = prog.reward(1, kp, target.expand(1, 16, 3))
+    at_centre = prog.reward(1, kp, torch.tensor(CENTRES["red cube"], dtype=torch.float64).expand(1, 16, 3))
+    assert float(at) == pytest.approx(0.0, abs=1e-6) and float(at_centre) < -1e-3  # 4-decimal text
