@@ -48,7 +48,8 @@ def first_chunks_reward(cfg, seed: int, chunks: int) -> float:
                              want_program=True)
         start = agent.start(cfg.instruction or world.task.instruction, look_at(world, cfg),
                             dict(world.objects), dict(world.geom_to_object),
-                            stage_image=lambda: None, look_again=lambda: look_at(world, cfg))
+                            stage_image=lambda: None, look_again=lambda: look_at(world, cfg),
+                            robot_base=world.robot_base)
         if agent.program is None:
             raise RuntimeError(f"no reward program for seed {seed}: {'; '.join(start.notes)}")
         obs, rewards = world.observation(), []
