@@ -15,7 +15,8 @@ keypoints' mean); ``ground(words, scene)`` finds the one object a noun phrase na
   front / back" (the request's robot frame: left along the robot's left, front nearest its base);
 - parts: "the top drawer of the wooden cabinet", "the stove's knob": a label holding the part's
   words where perception labels parts, else the owner's keypoints in the named height band
-  (top / middle / bottom third) or all of them.
+  (top / middle / bottom third) or all of them; "the top of X" is X's top surface, the whole
+  object (of a part: its owner, "the top of the drawer" is the cabinet's top).
 
 No simulator ids are read: only names, positions and the request's centre estimates.
 """
@@ -35,6 +36,7 @@ SYNONYMS = {
     "cupboard": "cabinet", "dresser": "cabinet", "cooktop": "stove", "burner": "stove", "hob": "stove",
     "cookie": "cookie", "biscuit": "cookie", "bottle": "bottle", "shelf": "rack",
     "mug": "mug", "cup": "mug", "pan": "pot", "tray": "tray", "bin": "basket",
+    "layer": "drawer",  # LIBERO's own phrasing: "open the top layer of the drawer"
 }
 SOFT = {"box", "object", "thing", "item", "container", "one", "piece"}
 STOP = {"the", "a", "an", "please", "robot", "it", "of", "with", "your", "that", "this",
@@ -43,6 +45,7 @@ STOP = {"the", "a", "an", "please", "robot", "it", "of", "with", "your", "that",
         "fingers", "tip", "to", "on", "onto", "into", "in", "at", "for", "its", "which", "is",
         "located", "placed", "sitting", "lying", "standing", "currently", "s", "down"}
 SELF_WORDS = {"gripper", "hand", "arm", "end", "effector", "ee", "tcp", "yourself"}
+SURFACES = {"top", "surface"}  # "the top of the cabinet": a surface, not the top drawer
 LEVELS = {"top": 2, "upper": 2, "middle": 1, "center": 1, "centre": 1, "bottom": 0, "lower": 0}
 PARTS = {"drawer", "handle", "knob", "door", "lid", "button", "switch", "dial"}
 PART_OWNERS = {"drawer": {"cabinet", "drawer", "dresser", "desk"},
@@ -182,6 +185,8 @@ def ground(words: list[str], scene: Scene, instruction: str, exclude: set[str] =
     """The one object (or part) ``words`` names; ``VLMCannotAnswer`` says why not."""
     words = [w for w in words if w]
     head, rel, rest = split_relation(words)
+    if rel == "of" and content_words(head) and set(content_words(head)) <= SURFACES:
+        return _surface_of(rest, scene, instruction)
     # "the top drawer of the wooden cabinet", "the handle of the drawer"
     if rel == "of":
         return _ground_part(head, rest, scene, instruction)
@@ -270,6 +275,15 @@ def _is_table_centre(words: list[str]) -> bool:
     w = set(words)
     return bool(w & {"center", "centre", "middle"}) and (not w - {"the", "table", "center", "centre",
                                                                    "middle", "of"})
+
+
+def _surface_of(words: list[str], scene: Scene, instruction: str) -> Grounded:
+    """"The top of X": X's top surface, so the whole object X; when ``words`` name parts of
+    one object ("the drawer": the cabinet's three handles) that object."""
+    owners = {owner_of(o, scene) or o for o in match(words, scene)}
+    if len(owners) == 1:
+        return Grounded(owners.pop())
+    return ground(words, scene, instruction)
 
 
 def owner_of(name: str, scene: Scene) -> str | None:

@@ -65,6 +65,24 @@ def test_the_ten_goal_instructions_name_the_right_part(instruction, stages):
     assert stage_objects(spec) == stages
 
 
+@pytest.mark.parametrize("instruction, stages", [
+    ("open the middle layer of the drawer", [("grasp", MIDDLE), ("articulate", MIDDLE)]),
+    ("open the bottom drawer of the cabinet", [("grasp", "wooden cabinet bottom drawer handle"),
+                                               ("articulate", "wooden cabinet bottom drawer handle")]),
+    ("open the top layer of the drawer and put the cream cheese inside",
+     [("grasp", TOP), ("articulate", TOP), ("grasp", "cream cheese"), ("place", TOP)]),
+    ("put the plate on the top of the drawer", [("grasp", "plate"), ("place", "wooden cabinet")]),
+    ("put the wine bottle on the top of the stove", [("grasp", "wine bottle"), ("place", "stove")]),
+    ("turn off the stove", [("reach", "stove knob"), ("press", "stove knob")]),
+], ids=["middle_layer", "bottom_drawer", "top_layer_and_cheese", "top_of_the_drawer", "top_of_the_stove",
+        "turn_off"])
+def test_libero_pro_phrasings_name_the_right_part(instruction, stages):
+    """LIBERO's BDDL and LIBERO-PRO's _task / _lan variants say "the middle layer of the drawer"
+    for a drawer and "the top of the drawer" for the cabinet's top, not its top drawer."""
+    spec, _ = plan(request(instruction))
+    assert stage_objects(spec) == stages
+
+
 def test_owner_of_a_part_label():
     scene = Scene(request("x"))
     assert owner_of(TOP, scene) == "wooden cabinet" and owner_of("stove knob", scene) == "stove"
