@@ -115,7 +115,9 @@ class ControllerConfig:
         rim) that place it by its centre. Off = the hand's path, as the paper.
     done_within_m: completion by distance, as in the module docstring [m]: within this of the
         stage's goal (``√(-R_here) ≤``) ρ is 1, farther it is at most the upper threshold.
-        None (default) = ρ as the paper, relative only.
+        None (default) = ρ as the paper, relative only. On libero_spatial 4 cm lost 8 of 40
+        paired tuning episodes (experiments/028-libero, session 4): the held bowl's estimate
+        is off by 2-3 cm there.
     lift_check_m: with ``track_held``, once the hand has risen this far (m) above where the
         grasp closed, the agent looks once more: a held object rose with it; one whose centre
         rose less than half as much was left behind, and the controller hears ``missed`` (an
