@@ -117,12 +117,13 @@ def grasp_hold_for(steering, controller) -> tuple[float, str]:
     """(weight, goal) of the grasp-hold reward for the next chunk: ``steering.grasp_hold`` with
     goal "open" while the controller wants the held object let go over the goal (``release``),
     "closed" while it wants the gripper kept closed (``keep_closed``), "open" while it wants it
-    reopened for a new grasp (``reopen``), else weight 0 (also without a controller)."""
+    reopened for a new grasp (``reopen``) or kept open on the way to a grasp (``hold_open``),
+    else weight 0 (also without a controller)."""
     if controller is not None and controller.release:
         return steering.grasp_hold, "open"
     if controller is not None and controller.keep_closed:
         return steering.grasp_hold, "closed"
-    if controller is not None and controller.reopen:
+    if controller is not None and (controller.reopen or controller.hold_open):
         return steering.grasp_hold, "open"
     return 0.0, "closed"
 
@@ -362,7 +363,8 @@ class SteeredAgent:
         ee = None if ee is None else np.asarray(ee, dtype=np.float64)
         missed = self._check_lift(out, ee) if c.holding and self.held is not None else False
         retrying, stage = c.reopen, c.stage
-        here = self._reward_here(decision, ee) if self.ctrl_cfg.done_within_m is not None else None
+        gated = self.ctrl_cfg.done_within_m is not None or self.ctrl_cfg.open_until_m is not None
+        here = self._reward_here(decision, ee) if gated else None
         verdict = c.observe(decision.result.reward, gripper=gripper, missed=missed, reward_here=here)
         out.decision = verdict
         if self.cfg.reperceive_on_retry and c.reopen and not retrying and out.look is None:
@@ -385,7 +387,8 @@ class SteeredAgent:
         """The scored stage's reward of staying where the hand ``ee (3,)`` is now (a chunk of
         ``T`` copies of it, shifted to the held object's centre as the chunks are): how near
         the stage's goal the arm *is*, where the chunk's own reward says how near it plans to
-        get (``ControllerConfig.done_within_m``). None without a program or a hand position."""
+        get (``ControllerConfig.done_within_m``, ``open_until_m``). None without a program or a
+        hand position."""
         if self.program is None or ee is None or not decision.score_stage:
             return None
         at = ee if self.held is None else ee + self.held.offset

@@ -26,7 +26,8 @@ without it the chunk's own reward). The programs return minus a weighted mean of
 distances in m², so ``√(-R_here)`` is a distance in m. Within ``done_within_m`` the stage is
 done, ``ρ = 1``; outside it ρ is held at most at the upper threshold: no ``reward_high``, λ no
 weaker than there, and the held object is neither let go by its progress (``keep_closed``) nor
-made to let go (``release``). Relative progress then only shapes λ on the way.
+made to let go (``release``). Relative progress then only shapes λ on the way. The same
+``R_here`` keeps an empty gripper open on the way to a grasp (``open_until_m``, ``hold_open``).
 
 Adaptive guidance (Eq. 8 with Table 2's slope and offset)::
 
@@ -118,6 +119,11 @@ class ControllerConfig:
         None (default) = ρ as the paper, relative only. On libero_spatial 4 cm lost 8 of 40
         paired tuning episodes (experiments/028-libero, session 4): the held bowl's estimate
         is off by 2-3 cm there.
+    open_until_m: while the gripper holds nothing, keep it open (``hold_open``: the grasp-hold
+        reward's goal turns to "open") until the arm is within this of the stage's goal
+        (``√(-R_here) ≤``, as ``done_within_m``) [m]: a frozen policy that closes where its
+        demonstrations' object stood grasps air over a moved one. None (default) = the policy
+        closes when it will.
     lift_check_m: with ``track_held``, once the hand has risen this far (m) above where the
         grasp closed, the agent looks once more: a held object rose with it; one whose centre
         rose less than half as much was left behind, and the controller hears ``missed`` (an
@@ -142,6 +148,7 @@ class ControllerConfig:
     release_open: float | None = None
     track_held: bool = False
     done_within_m: float | None = None
+    open_until_m: float | None = None
     lift_check_m: float | None = None
     max_vlm_queries: int = 10
     fallback: Literal["eq9", "maintain"] = "eq9"
@@ -165,6 +172,8 @@ class ControllerConfig:
             raise ValueError(f"controller.release_open must be in [0, 1] or null, got {self.release_open}")
         if self.done_within_m is not None and self.done_within_m <= 0:
             raise ValueError(f"controller.done_within_m must be > 0 m or null, got {self.done_within_m}")
+        if self.open_until_m is not None and self.open_until_m <= 0:
+            raise ValueError(f"controller.open_until_m must be > 0 m or null, got {self.open_until_m}")
         if self.lift_check_m is not None and self.lift_check_m <= 0:
             raise ValueError(f"controller.lift_check_m must be > 0 m or null, got {self.lift_check_m}")
         if self.lift_check_m is not None and not self.track_held:
@@ -283,6 +292,7 @@ class StageController:
         self._empty = False  # the cameras saw the closed gripper hold nothing; see ``holding``
         self._progress: float | None = None
         self._near = True  # the arm was within ``done_within_m`` of the stage's goal (or no gate)
+        self._here: float | None = None  # the stage's reward of the arm staying put, last chunk
         self._chunks = 0
 
     # -- what the next chunk uses ---------------------------------------------------------------
@@ -335,6 +345,15 @@ class StageController:
                 and self.holding and rho is not None and rho >= at and self._near)
 
     @property
+    def hold_open(self) -> bool:
+        """Whether the next chunk should keep the gripper open: ``open_until_m`` is set, a stage
+        is active, the gripper holds nothing and the arm is farther than ``open_until_m`` from
+        the stage's goal (unknown right after a switch: not held open)."""
+        d = self.cfg.open_until_m
+        return (d is not None and not self.done and not self.holding and self._here is not None
+                and not within(self._here, d))
+
+    @property
     def reopen(self) -> bool:
         """Whether the next chunk should open the gripper (``vls.steering.grasp_hold``): the
         stage decision on a gripper trigger (closed on nothing, or an object lost) was to retry
@@ -382,6 +401,7 @@ class StageController:
                 self._base = reward
             self._progress = normalized_progress(reward, self._base)
             here = reward if reward_here is None or not math.isfinite(reward_here) else reward_here
+            self._here = here
             self._near = within(here, self.cfg.done_within_m)
             if self.cfg.done_within_m is not None:
                 self._progress = 1.0 if self._near else min(self._progress, self._upper_threshold)
@@ -496,6 +516,7 @@ class StageController:
 
     def _rebase(self) -> None:
         self._base, self._progress, self._latch, self._near = None, None, False, True
+        self._here = None
 
 
 def _trace_decision(d: StageDecision) -> dict:

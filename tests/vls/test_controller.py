@@ -310,6 +310,30 @@ def test_done_within_m_decides_completion_by_distance():
         ControllerConfig(done_within_m=0.0)
 
 
+def test_open_until_m_keeps_an_empty_gripper_open_until_the_arm_is_at_the_grasp():
+    """Traced on libero_goal_swap/1: the policy closed 6 cm above the bowl four times. With a
+    3 cm ``open_until_m`` the grasp-hold reward asks for "open" while the arm (R_here) is
+    farther; near the goal, or once the gripper holds something, it no longer does."""
+    from vls.agent import grasp_hold_for
+    from vls.steering import SteeringConfig
+
+    steering = SteeringConfig(grasp_hold=0.05)
+    c = StageController(ControllerConfig(open_until_m=0.03, held_opening=0.0), num_stages=2)
+    assert not c.hold_open                                   # nothing seen yet
+    c.observe(-0.01, gripper=1.0, reward_here=-0.0036)      # open, 6 cm from the grasp point
+    assert c.hold_open and grasp_hold_for(steering, c) == (0.05, "open")
+    c.observe(-0.001, gripper=1.0, reward_here=-0.0004)     # 2 cm: the policy may close
+    assert not c.hold_open and grasp_hold_for(steering, c) == (0.0, "closed")
+    c.observe(-0.001, gripper=1.0, reward_here=-0.0036)
+    c.observe(-0.001, gripper=0.02, reward_here=-0.0036)    # closed: holding (held_opening 0)
+    assert c.holding and not c.hold_open
+    off = StageController(ControllerConfig(held_opening=0.0), num_stages=1)
+    off.observe(-0.01, gripper=1.0, reward_here=-0.0036)
+    assert not off.hold_open
+    with pytest.raises(ValueError, match="open_until_m"):
+        ControllerConfig(open_until_m=-0.01)
+
+
 def test_held_object_is_the_nearest_centre_from_the_hand_within_reach():
     import numpy as np
 
