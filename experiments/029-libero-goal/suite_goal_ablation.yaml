@@ -1,4 +1,4 @@
-# The controller's parts on libero_goal's multi-stage goals (grasp then place or pull; goal 3 has four
+# The controller's parts on four of libero_goal's multi-stage goals (grasp then place or pull; goal 3 has four
 # stages), paired by seed with vls in eval_goal (same init states 10-14): a fixed lambda and a single
 # switching threshold instead of the Schmitt trigger.
 #   MUJOCO_GL=egl vls eval --suite experiments/029-libero-goal/suite_goal_ablation.yaml --workers 2 \
@@ -9,9 +9,7 @@ tasks:
   - {task: libero_goal/0, instructions: ["open the middle drawer of the cabinet"]}
   - {task: libero_goal/1, instructions: ["put the bowl on the stove"]}
   - {task: libero_goal/3, instructions: ["open the top drawer and put the bowl inside"]}
-  - {task: libero_goal/4, instructions: ["put the bowl on top of the cabinet"]}
   - {task: libero_goal/8, instructions: ["put the bowl on the plate"]}
-  - {task: libero_goal/9, instructions: ["put the wine bottle on the rack"]}
 perturbations: [none]
 methods: [vls-fixed-lambda, vls-single-threshold]
 policies: [diffusion]
