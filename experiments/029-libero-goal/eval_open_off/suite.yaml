@@ -1,0 +1,18 @@
+tasks:
+- task: libero_goal/1
+  instructions:
+  - put the bowl on the stove
+- task: libero_goal/8
+  instructions:
+  - put the bowl on the plate
+perturbations:
+- swap
+methods:
+- vls
+policies:
+- diffusion
+episodes: 3
+seed: 20
+overrides: []
+save_episodes: false
+name: open_off
