@@ -127,7 +127,9 @@ class GoalExpertConfig:
     bottom); neck_below_top: EE below the bottle's top; box_grasp: EE above a box's bottom.
     pull_margin: past the joint's open threshold [m]; twist: knob turn past its threshold [rad].
     phase_steps: a move that has not converged by then moves on; stall_steps / stall_dist:
-    so does one whose EE moved less than that over that many steps. retries: re-grasps.
+    so does one whose EE moved less than that over that many steps. retries: re-grasps (and
+    re-tried push legs). push_stall_steps: a push leg whose object moved under 3 mm over that
+    many steps is retried.
     """
 
     tol: float = 0.006
@@ -139,7 +141,8 @@ class GoalExpertConfig:
     bowl_grasp: float = 0.035
     neck_below_top: float = 0.025
     box_grasp: float = 0.012
-    push_height: float = -0.002
+    push_height: float = -0.006
+    push_stall_steps: int = 12
     rack_up: float = 0.015
     rack_side: float = 0.065
     pull_margin: float = 0.012
@@ -564,7 +567,7 @@ class GoalExpert:
             return []
         end = best[1] + (best[1] - c) / max(np.linalg.norm(best[1] - c), 1e-9) * 0.01
         self.mem["nudge_to"] = end
-        return self._push(obj, lambda: [end], "behind", "nudge", done_tol=0.012)
+        return self._push(obj, [end], "behind", "nudge", done_tol=0.012)
 
     # ------------------------------------------------------------------ skill: pick and place
     def _grasp_kind(self, obj: str) -> str:
@@ -961,94 +964,107 @@ class GoalExpert:
                         best = (key, [c, goal])
         return best[1]
 
-    def _push(self, obj: str, waypoints: Callable[[], list[np.ndarray]], mode: str, tag: str,
+    def _push(self, obj: str, waypoints: list[np.ndarray], mode: str, tag: str,
               done_tol: float = 0.008) -> list[Phase]:
-        """Move ``obj`` along ``waypoints`` (its centre's xy) with the closed fingers, re-aimed
-        every step. mode "inside": the fingertips stand inside a flat object (a plate) and drag
-        it by its rim (the hand stays above it, clear of fixtures around); "behind": they push
-        a tall object from behind, below its widest part."""
-        cfg, w = self.cfg, self.world
+        """Move ``obj`` through ``waypoints`` (xy of its centre, (2,) each) with the closed
+        fingers, one leg per waypoint: lower them behind the object for the leg's direction, push
+        re-aimed every step until the object arrives (at a via point: level with it along the
+        leg), lift. Turning the pressed hand at a via point rode it up the rim instead. mode
+        "inside": the fingertips stand inside a flat object (a plate) and drag it by friction
+        (the hand stays above it, clear of fixtures around); "behind": they push a tall object
+        from behind, below its widest part. A leg whose object stops moving is retried."""
         lo, hi = self._extent(obj)
+        starts = [self._pos(obj)[:2]] + list(waypoints[:-1])
+        phases = []
+        for i, (start, goal) in enumerate(zip(starts, waypoints, strict=True)):
+            name = tag if len(waypoints) == 1 else f"{tag}{i + 1}"
+            last = i == len(waypoints) - 1
+            phases += self._push_leg(obj, start, goal, lo, hi, mode, name, done_tol if last else None)
+        return phases
+
+    def _push_leg(self, obj: str, start: np.ndarray, goal: np.ndarray, lo: np.ndarray, hi: np.ndarray,
+                  mode: str, tag: str, done_tol: float | None) -> list[Phase]:
+        """One leg of ``_push`` from ``start`` to ``goal`` (xy); ``lo`` / ``hi``: the object's
+        extent before the push; ``done_tol`` None: a via point."""
+        cfg, w = self.cfg, self.world
         r = self._radius(obj)
         if mode == "inside":
-            # fingertips pressed a little into the object's floor: friction and the rim drag it
+            # fingertips pressed a little into the object's floor: friction drags it
             z = lo[2] + cfg.push_height + FINGER_TIP
             stand, lead = -0.01, 0.03
         else:
             z = lo[2] + 0.6 * (hi[2] - lo[2]) + FINGER_TIP - 0.01
             stand, lead = -(r + 0.02), 0.03
-        state = {"i": 0}
-
-        def goal() -> np.ndarray:
-            pts = waypoints()
-            return pts[min(state["i"], len(pts) - 1)]
+        leg = (goal - start) / max(float(np.linalg.norm(goal - start)), 1e-9)
+        moved: list[np.ndarray] = []
+        tries = [0]
 
         def direction() -> np.ndarray:
-            v = goal() - self._pos(obj)[:2]
+            v = goal - self._pos(obj)[:2]
             return v / max(np.linalg.norm(v), 1e-9)
 
         def start_xy() -> np.ndarray:
             return self._pos(obj)[:2] + direction() * stand
 
         def rot():
+            # "behind": the fingers close across the push. "inside": near the edge of the arm's
+            # reach (the plate at x 0.09, y 0.22) some yaws tilt the hand up off the plate's
+            # floor; -90 degrees held it for pushes along y, +90 for pushes along x (measured),
+            # and a failed try turns to the next yaw
             d = direction()
+            if mode == "inside":
+                first = 0 if abs(leg[1]) >= abs(leg[0]) else 1
+                return self.yaw_of((-np.pi / 2, np.pi / 2, 0.0)[(first + tries[0]) % 3])
             return self.yaw_of(self._yaw_for_axis(np.array([-d[1], d[0]])))
 
         def push_target() -> np.ndarray:
             d = direction()
-            p = self._pos(obj)[:2]
             ee = w.ee_position()
-            rel = ee[:2] - p
-            lateral = rel - (rel @ d) * d
+            rel = ee[:2] - self._pos(obj)[:2]
             # keep the fingers on the line through the object's centre and press ahead
-            tgt = ee[:2] - lateral + d * lead
-            return np.r_[tgt, z]
+            return np.r_[ee[:2] - (rel - (rel @ d) * d) + d * lead, z]
 
         def arrived() -> bool:
-            pts = waypoints()
             p = self._pos(obj)[:2]
-            if state["i"] >= len(pts) - 1:
-                near = np.linalg.norm(p - goal()) < done_tol
-            else:  # a via point: passed once the object is level with it along its leg
-                prev = np.asarray(self.mem.get(f"{tag}_start", p)) if state["i"] == 0 else pts[state["i"] - 1]
-                leg = goal() - prev
-                leg = leg / max(np.linalg.norm(leg), 1e-9)
-                near = np.linalg.norm(p - goal()) < 0.02 or float((p - goal()) @ leg) > -0.01
-            if near and state["i"] < len(pts) - 1:
-                state["i"] += 1
-                self.rot_ref = rot()
-                return False
-            return near and state["i"] >= len(pts) - 1
+            if done_tol is not None:
+                return bool(np.linalg.norm(p - goal) < done_tol)
+            return bool(np.linalg.norm(p - goal) < 0.02 or (p - goal) @ leg > -0.01)
 
         def off_line() -> bool:
+            ee = w.ee_position()
             if mode == "inside":
                 lo_, hi_ = self._extent(obj)
-                ee = w.ee_position()
                 return bool(np.any(ee[:2] < lo_[:2] - 0.005) or np.any(ee[:2] > hi_[:2] + 0.005))
+            rel = ee[:2] - self._pos(obj)[:2]
             d = direction()
-            rel = w.ee_position()[:2] - self._pos(obj)[:2]
             return float(np.linalg.norm(rel - (rel @ d) * d)) > 0.03 or rel @ d > 0
+
+        def stuck() -> bool:
+            # the object moved under 3 mm in the last push_stall_steps steps
+            moved.append(self._pos(obj)[:2])
+            n = cfg.push_stall_steps
+            return len(moved) > n and float(np.linalg.norm(moved[-1] - moved[-1 - n])) < 0.003
 
         def check() -> str | None:
             if arrived():
                 return None
-            return f"the {obj} is {np.linalg.norm(self._pos(obj)[:2] - goal()):.3f} m from the push goal"
+            tries[0] += 1
+            return f"the {obj} is {np.linalg.norm(self._pos(obj)[:2] - goal):.3f} m from the push goal"
 
-        def above_enter() -> None:
-            self.mem.setdefault(f"{tag}_start", self._pos(obj)[:2])
-            self.rot_ref = rot()
+        def push_enter() -> None:
+            moved.clear()
 
-        def end_enter() -> None:
+        def lift_enter() -> None:
             self.mem[f"{tag}_end"] = w.ee_position() + np.array([0.0, 0.0, 0.07])
 
         return [
-            Phase(f"{tag}_above", lambda: np.r_[start_xy(), z + 0.07], 1.0, enter=above_enter,
-                  transit=True, tol=0.01, max_steps=90),
+            Phase(f"{tag}_above", lambda: np.r_[start_xy(), z + 0.07], 1.0, rot=rot, transit=True,
+                  tol=0.01, max_steps=90),
             Phase(f"{tag}_lower", lambda: np.r_[start_xy(), z], 1.0, tol=0.006, speed=0.6, max_steps=40),
-            Phase(tag, push_target, 1.0, until=lambda: arrived() or off_line(), speed=0.7,
-                  max_steps=200, stall_ends=False, check=check, retry=f"{tag}_above"),
-            Phase(f"{tag}_retreat", lambda: self.mem[f"{tag}_end"], -1.0, tol=0.015, max_steps=30,
-                  enter=end_enter),
+            Phase(tag, push_target, 1.0, until=lambda: arrived() or off_line() or stuck(), speed=0.7,
+                  max_steps=200, stall_ends=False, check=check, retry=f"{tag}_above", enter=push_enter),
+            Phase(f"{tag}_lift", lambda: self.mem[f"{tag}_end"], -1.0, tol=0.015, max_steps=30,
+                  enter=lift_enter),
         ]
 
     def _push_skill(self, obj: str, target: str) -> list[Phase]:
@@ -1058,7 +1074,7 @@ class GoalExpert:
         pts = self._push_via(obj, goal)
         self.mem["push_path"] = pts
         mode = "inside" if (lambda e: e[1][2] - e[0][2])(self._extent(obj)) < 0.03 else "behind"
-        return self._push(obj, lambda: pts, mode, "push")
+        return self._push(obj, pts, mode, "push")
 
     # ------------------------------------------------------------------ skill: knob
     def _knob_skill(self, fixture: str) -> list[Phase]:

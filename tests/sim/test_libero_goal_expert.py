@@ -1,9 +1,10 @@
-"""The libero_goal scripted expert: goal parsing for the ten tasks, one phase controller, and one
-articulated goal (the middle drawer) solved from init state 0 by the benchmark's own check.
+"""The libero_goal scripted expert: goal parsing for the ten tasks, one phase controller, and three
+goals (the middle drawer, the plate push, the bottle on the rack) solved from one init state each
+by the benchmark's own check.
 
 Needs the benchmark (``make setup``): without it these tests fail with the install command. Goal
-parsing reads the BDDL files only (no environment); the drawer episode builds one world
-(~10-20 s on 2 cores) and is slow-marked.
+parsing reads the BDDL files only (no environment); each episode builds one world (~10-50 s on 2
+cores) and is slow-marked.
 """
 
 from __future__ import annotations
@@ -76,19 +77,22 @@ def test_move_action_is_a_clipped_proportional_step():
 
 
 @pytest.mark.slow
-def test_expert_opens_the_middle_drawer_from_init_state_0():
+@pytest.mark.parametrize("goal, init, skill", [(0, 0, "open_drawer"), (5, 2, "push"), (9, 0, "rack_place")])
+def test_expert_reaches_the_goal(goal, init, skill):
+    """The middle drawer, the plate's two-leg push, the bottle laid on the rack's sloped shelf,
+    each from one official init state, judged by the benchmark's own check (push: ~40 s)."""
     require_libero()  # not installed: an ImportError naming the install command
     os.environ.setdefault("MUJOCO_GL", "egl")
     from sim.demos import record_demo
     from sim.libero import factory
     from sim.libero.goal_expert import GoalExpert
 
-    world = factory("libero_goal/0", "none", 0)
+    world = factory(f"libero_goal/{goal}", "none", init)
     try:
         expert = GoalExpert(world)
-        assert expert.goal.skill == "open_drawer"
-        demo = record_demo(world, expert, 0, "goal")
-        assert world.init_index == 0
+        assert expert.goal.skill == skill
+        demo = record_demo(world, expert, init, "goal")
+        assert world.init_index == init
         assert demo.success, demo.failure
         assert world.success() and world.inner._check_success()
         assert expert.failed is None and expert.done
