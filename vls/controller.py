@@ -291,7 +291,6 @@ class StageController:
         self._reopen = False  # a missed grasp or lost object is being retried; see ``reopen``
         self._empty = False  # the cameras saw the closed gripper hold nothing; see ``holding``
         self._progress: float | None = None
-        self._near = True  # the arm was within ``done_within_m`` of the stage's goal (or no gate)
         self._here: float | None = None  # the stage's reward of the arm staying put, last chunk
         self._chunks = 0
 
@@ -343,6 +342,12 @@ class StageController:
         rho, at = self._progress, self.cfg.release_open
         return (at is not None and not self.done and self.stage == self.num_stages
                 and self.holding and rho is not None and rho >= at and self._near)
+
+    @property
+    def _near(self) -> bool:
+        """The arm was within ``done_within_m`` of the stage's goal at the last chunk (True
+        without the gate, or before a reading in this stage)."""
+        return self._here is None or within(self._here, self.cfg.done_within_m)
 
     @property
     def hold_open(self) -> bool:
@@ -402,7 +407,6 @@ class StageController:
             self._progress = normalized_progress(reward, self._base)
             here = reward if reward_here is None or not math.isfinite(reward_here) else reward_here
             self._here = here
-            self._near = within(here, self.cfg.done_within_m)
             if self.cfg.done_within_m is not None:
                 self._progress = 1.0 if self._near else min(self._progress, self._upper_threshold)
             crossing = self._threshold_trigger(self._progress)
@@ -515,8 +519,7 @@ class StageController:
             self.guidance_on = False
 
     def _rebase(self) -> None:
-        self._base, self._progress, self._latch, self._near = None, None, False, True
-        self._here = None
+        self._base, self._progress, self._latch, self._here = None, None, False, None
 
 
 def _trace_decision(d: StageDecision) -> dict:

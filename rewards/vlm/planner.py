@@ -297,19 +297,19 @@ def _what(g: Grounded, scene: Scene) -> str:
     return g.name
 
 
-def _opening(g: Grounded, scene: Scene) -> tuple[np.ndarray, bool]:
-    """(unit horizontal direction (3,) the drawer or door ``g`` opens in, read from a labelled
-    handle?): from its owner's centre out through the handle (a handle sits on the face that
-    opens), else toward the robot base (``Scene.toward_robot``, for the owner's keypoints in a
-    band)."""
+def _opening(g: Grounded, scene: Scene) -> tuple[np.ndarray, float | None]:
+    """(unit horizontal direction (3,) the drawer or door ``g`` opens in, the handle's horizontal
+    distance out from its owner's centre in m, or None when not read from a labelled handle):
+    from the owner's centre out through the handle (a handle sits on the face that opens), else
+    toward the robot base (``Scene.toward_robot``, for the owner's keypoints in a band)."""
     owner = owner_of(g.name, scene)
     if owner is not None:
         d = scene.at(g) - scene.centre(owner)
         d[2] = 0.0
         n = float(np.linalg.norm(d))
         if n > 1e-3:
-            return d / n, True
-    return scene.toward_robot(scene.centre(g.name)), False
+            return d / n, n
+    return scene.toward_robot(scene.centre(g.name)), None
 
 
 def _push_direction(goal: Goal, scene: Scene, instruction: str) -> tuple[np.ndarray, float]:
@@ -362,9 +362,8 @@ def goal_stages(goal: Goal, scene: Scene, instruction: str) -> list[dict[str, An
         place = {"type": "place", **_ref(d), "held": o.name}
         if goal.relation == "in":
             place["relation"] = "in"
-            axis, on_face = _opening(d, scene)
-            if d.part == "drawer" and on_face:  # inside the drawer: behind its handle, not on it
-                depth = float((scene.at(d) - scene.centre(owner_of(d.name, scene))) @ axis)
+            axis, depth = _opening(d, scene)
+            if d.part == "drawer" and depth is not None:  # inside the drawer: behind its handle
                 place["offset_m"] = _round(-axis * depth)
             second = f"Carry the {what} above the {dwhat} and lower it into it"
         else:
@@ -372,10 +371,10 @@ def goal_stages(goal: Goal, scene: Scene, instruction: str) -> list[dict[str, An
         return [{"description": f"Move the gripper to grasp the {what}", "terms": [{"type": "grasp", **_ref(o)}]},
                 {"description": second, "terms": [place]}]
     if goal.kind in ("open", "close"):
-        axis, on_face = _opening(o, scene)
+        axis, depth = _opening(o, scene)
         if goal.kind == "open":
             grasp = {"type": "grasp", **_ref(o)}
-            if on_face:  # a handle on the fixture's face: come at it from the front
+            if depth is not None:  # a handle on the fixture's face: come at it from the front
                 grasp["approach"] = _round(axis)
             return [{"description": f"Move the gripper to grasp the handle of the {what}",
                      "terms": [grasp]},

@@ -18,10 +18,10 @@ need and nothing that changes the benchmark:
 Object names are readable ("black bowl 1", "plate", "ramekin", "cookie box", "wooden cabinet",
 "stove"); the articulated fixtures' parts are objects perception may ground too ("wooden cabinet
 top drawer handle", "stove knob": ``sim.libero.parts``), with their own geoms in
-``geom_to_object``, but no observation slot. Objects of one kind are numbered and slotted by their position at reset (x, then y),
-not by LIBERO's ids: in libero_spatial the goal's bowl is always ``akita_black_bowl_1``, and a
-slot order or name taken from the ids would hand the target to a language-free policy (and to
-a VLM) for free. The world resolves which named object the task's goal means
+``geom_to_object``, but no observation slot. Objects of one kind are numbered and slotted by
+their position at reset (x, then y), not by LIBERO's ids: in libero_spatial the goal's bowl is
+always ``akita_black_bowl_1``, and a slot order or name taken from the ids would hand the
+target to a language-free policy (and to a VLM) for free. The world resolves which named object the task's goal means
 (``task.targets``), from the BDDL goal.
 
 Action: ``(7,)`` in [-1, 1]: EE delta position (3), delta rotation (3, axis-angle), gripper
@@ -42,7 +42,7 @@ import mujoco
 import numpy as np
 
 from sim.camera import CameraParams, camera_params
-from sim.libero.parts import fixture_parts
+from sim.libero.parts import VISUAL_GROUP, fixture_parts
 from sim.tasks import Task
 from sim.world import ActionSpace, RobotBase
 
@@ -387,7 +387,7 @@ class LiberoWorld:
         m, d = self.model, self.data
         pts = []
         for g, owner in self._geom_owners.items():
-            if owner != name or m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH or m.geom_group[g] != 1:
+            if owner != name or m.geom_type[g] != mujoco.mjtGeom.mjGEOM_MESH or m.geom_group[g] != VISUAL_GROUP:
                 continue
             mid = m.geom_dataid[g]
             v = m.mesh_vert[m.mesh_vertadr[mid]: m.mesh_vertadr[mid] + m.mesh_vertnum[mid]]
