@@ -75,15 +75,35 @@ SCHEMA = load_schema()
 
 def scene_schema(request: RewardRequest) -> dict[str, Any]:
     """The schema narrowed to one request, for constrained decoding: ``object`` and ``held``
-    are enums of the scene's labels, keypoint indices lie in 0..K-1. Anything it accepts the
-    published schema accepts too (validation always uses the published one)."""
+    are enums of the scene's labels, keypoint indices lie in 0..K-1, and each term is one of
+    ``_TERM_VARIANTS`` (a positional term names its object, a push or articulate term its
+    direction). Anything it accepts the published schema accepts too (validation always uses
+    the published one)."""
     schema = json.loads(json.dumps(SCHEMA))
     names = sorted(set(request.labels))
-    props = schema["$defs"]["term"]["properties"]
+    term = schema["$defs"]["term"]
+    props = term["properties"]
     for key in ("object", "held"):
         props[key] = {"enum": names, "description": props[key].get("description", "")}
     props["keypoints"]["items"]["maximum"] = request.num_keypoints - 1
+    schema["$defs"]["term"] = {"anyOf": [_term_variant(term, kinds, required) for kinds, required in _TERM_VARIANTS]}
     return schema
+
+
+# The per-kind requirements ``validate_spec`` checks after parsing, as schema variants a grammar
+# can enforce while decoding: a small local model (Gemma 3 270M) left a push's direction out.
+_MOVES = ("push", "articulate")
+_TERM_VARIANTS = (
+    (_MOVES, ("type", "object", "direction")),
+    (tuple(k for k in POSITIONAL if k not in _MOVES), ("type", "object")),
+    (GRIPPER, ("type",)),
+)
+
+
+def _term_variant(term: dict[str, Any], kinds: tuple[str, ...], required: tuple[str, ...]) -> dict[str, Any]:
+    """``term`` narrowed to the types ``kinds``, with the fields ``required``."""
+    props = dict(term["properties"], type={**term["properties"]["type"], "enum": list(kinds)})
+    return {**term, "properties": props, "required": list(required)}
 
 
 # ------------------------------------------------------------------------------- reading replies

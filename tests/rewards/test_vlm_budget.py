@@ -63,7 +63,8 @@ def test_spec_mode_sends_the_schema_as_response_format(server, fmt):
     schema = rf["json_schema"]["schema"] if fmt == "json_schema" else rf["schema"]
     assert "$ref" not in json.dumps(schema) and schema == inline_refs(scene_schema(req()))
     term = schema["properties"]["stages"]["items"]["properties"]["terms"]["items"]
-    assert term["properties"]["object"]["enum"] == ["green plate", "red cube"]  # the scene's names only
+    for variant in term["anyOf"]:
+        assert variant["properties"]["object"]["enum"] == ["green plate", "red cube"]  # the scene's names only
     assert "reward SPEC" in body["messages"][0]["content"]
 
 

@@ -141,6 +141,10 @@ def test_the_scene_schema_only_narrows_the_published_one():
     jsonschema.validate(PLACE, narrowed)
     with pytest.raises(jsonschema.ValidationError):
         jsonschema.validate({"stages": [{"description": "x", "terms": [{"type": "reach", "object": "mug"}]}]}, narrowed)
+    for term in ({"type": "push", "object": "red cube"}, {"type": "grasp"}):  # no direction, no object
+        with pytest.raises(jsonschema.ValidationError):
+            jsonschema.validate({"stages": [{"description": "x", "terms": [term]}]}, narrowed)
+    jsonschema.validate({"stages": [{"description": "x", "terms": [{"type": "keep_open"}]}]}, narrowed)
 
 
 def test_spec_targets():
