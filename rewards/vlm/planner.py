@@ -163,9 +163,19 @@ PARTICLES = {"out", "over", "up", "down", "ahead", "forward", "there", "here", "
 
 
 def _places_it(clause: list[str]) -> bool:
-    """The clause puts "it" somewhere ("place it on the plate", "then set it down on ...")."""
+    """The clause puts "it" somewhere ("place it on the plate", "then set it down on ..."), or
+    puts the object just named there with no pronoun at all ("and set on plate": LIBERO-PRO's
+    libero_spatial_lan)."""
     v = _verb_at(clause)
-    return v is not None and clause[v] in PLACE_VERBS and any(w in PRONOUNS for w in clause[v + 1:v + 3])
+    if v is None or clause[v] not in PLACE_VERBS:
+        return False
+    return any(w in PRONOUNS for w in clause[v + 1:v + 3]) or _starts_with_prep(clause[v + 1:])
+
+
+def _starts_with_prep(words: list[str]) -> bool:
+    """``words`` open with a destination preposition ("on the plate", "down onto it")."""
+    words = words[1:] if words[:1] == ["down"] else words
+    return any(tuple(words[:len(p)]) == p for p in DEST_PREPS)
 
 
 def _previous_object(goals: list[Goal]) -> Grounded | None:
@@ -209,12 +219,14 @@ def _parse_clause(clause: list[str], v: int, instruction: str, scene: Scene, goa
         found = _find_last_prep(rest, 0)
         if found is not None:
             at, length = found
-            moved, dest = rest[:at], rest[at + length:]
+            moved, dest = [w for w in rest[:at] if w != "down"], rest[at + length:]  # "set (it) down on"
             prep = rest[at]
             if verb in PICK_VERBS and rest[:1] == ["up"] and at == 0:
                 found = None
             else:
-                if _is_self(moved):  # "move (the gripper) to the red cube" is a touch
+                if _is_self(moved) and (moved or verb == "move" or _previous_object(goals) is None):
+                    # "move (the gripper) to the red cube" is a touch; "... and set on the
+                    # plate" moves the object named before
                     return Goal("touch", _object(dest, instruction, scene, goals), words=clause)
                 if verb in PICK_VERBS and prep in ("from", "off"):
                     found = None

@@ -56,6 +56,22 @@ def test_relations_pick_the_bowl_from_positions(text, bowl):
     assert family == "place" and first_and_last(spec) == (bowl, "plate 1")
 
 
+@pytest.mark.parametrize("text", [
+    "take black bowl next to ramekin and place on plate",  # LIBERO-PRO libero_spatial_lan, task 1
+    "lift bowl between the plate and the ramekin and set on the plate",
+    "grab the black bowl next to the ramekin and then put down onto the plate",
+])
+def test_a_place_clause_without_a_pronoun_moves_the_object_named_before(text):
+    spec, family = plan(scene_request(SPATIAL, text))
+    assert family == "place" and first_and_last(spec) == ("akita black bowl 1", "plate 1")
+    assert [t["type"] for st in spec["stages"] for t in st["terms"]] == ["grasp", "place"]
+
+
+def test_move_to_an_object_is_still_a_touch():
+    spec, family = plan(scene_request(SPATIAL, "move to the plate"))
+    assert family == "touch" and first_and_last(spec) == ("plate 1", "plate 1")
+
+
 def test_open_a_drawer_grasps_its_band_and_pulls_toward_the_robot():
     spec, family = plan(scene_request(SPATIAL, "open the top drawer of the wooden cabinet"))
     assert family == "open"
