@@ -5,8 +5,8 @@
 #   MUJOCO_GL=egl vls eval --suite experiments/028-libero/suite_pro_lan.yaml --workers 2 \
 #       --out experiments/028-libero/eval_pro_lan
 #
-# Episode i of a cell starts from the benchmark's official init state seed + i (init states 10-14:
-# five per task, not the ten of suite_376.yaml, to fit one session's two cores). Tasks 5-9 are
+# Episode i of a cell starts from the benchmark's official init state seed + i (init states 10-12:
+# three per task, not the ten of suite_376.yaml, to fit one session's two cores). Tasks 5-9 are
 # held out; nothing was tuned on either variant.
 name: suite_pro_lan
 tasks:
@@ -23,6 +23,6 @@ tasks:
 perturbations: [lan]
 methods: [base, vls]
 policies: [diffusion]
-episodes: 5
+episodes: 3
 seed: 10
 overrides: []
