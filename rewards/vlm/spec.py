@@ -56,6 +56,7 @@ RIM_PINCH_M = 0.018  # rim grasp: grasp point this far below the object's top
 POSITIONAL = ("reach", "grasp", "lift", "carry_over", "place", "push", "articulate", "press")
 GRIPPER = ("release", "keep_open", "keep_closed")
 NEEDS_OBJECT = POSITIONAL
+NEEDS_DIRECTION = ("push", "articulate")
 LATE = {"reach": 0.7, "grasp": 0.7, "place": 0.6, "carry_over": 0.6, "lift": 0.6, "push": 0.6,
         "articulate": 0.6, "press": 0.6}
 
@@ -90,13 +91,13 @@ def scene_schema(request: RewardRequest) -> dict[str, Any]:
     return schema
 
 
-# The per-kind requirements ``validate_spec`` checks after parsing, as schema variants a grammar
-# can enforce while decoding: a small local model (Gemma 3 270M) left a push's direction out.
-_MOVES = ("push", "articulate")
+# The per-kind requirements ``validate_spec`` checks after parsing (NEEDS_OBJECT,
+# NEEDS_DIRECTION), as schema variants a grammar can enforce while decoding: a small local model
+# (Gemma 3 270M) left a push's direction out.
 _TERM_VARIANTS = (
-    (_MOVES, ("type", "object", "direction")),
-    (tuple(k for k in POSITIONAL if k not in _MOVES), ("type", "object")),
-    (GRIPPER, ("type",)),
+    (NEEDS_DIRECTION, ("type", "object", "direction")),
+    (tuple(k for k in NEEDS_OBJECT if k not in NEEDS_DIRECTION), ("type", "object")),
+    (tuple(k for k in POSITIONAL + GRIPPER if k not in NEEDS_OBJECT), ("type",)),
 )
 
 
@@ -171,7 +172,7 @@ def validate_spec(spec: Any, request: RewardRequest) -> None:
             a = term.get("approach")
             if a is not None and float(np.linalg.norm(a)) < 1e-6:
                 problems.append(f"{where}: 'approach' must not be zero")
-            if kind in ("push", "articulate"):
+            if kind in NEEDS_DIRECTION:
                 d = term.get("direction")
                 if d is None:
                     problems.append(f"{where}: a {kind} term needs 'direction' [dx, dy, dz]")

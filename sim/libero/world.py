@@ -21,8 +21,8 @@ top drawer handle", "stove knob": ``sim.libero.parts``), with their own geoms in
 ``geom_to_object``, but no observation slot. Objects of one kind are numbered and slotted by
 their position at reset (x, then y), not by LIBERO's ids: in libero_spatial the goal's bowl is
 always ``akita_black_bowl_1``, and a slot order or name taken from the ids would hand the
-target to a language-free policy (and to a VLM) for free. The world resolves which named object the task's goal means
-(``task.targets``), from the BDDL goal.
+target to a language-free policy (and to a VLM) for free. The world resolves which named
+object the task's goal means (``task.targets``), from the BDDL goal.
 
 Action: ``(7,)`` in [-1, 1]: EE delta position (3), delta rotation (3, axis-angle), gripper
 (-1 open, 1 closed). ``DELTA_SCALE`` metres of EE motion per unit per control step is measured
