@@ -27,7 +27,7 @@ policy:
   clip_sample: 1.0
   flow_time_scale: 100.0
 train:
-  steps: 6000
+  steps: 10000
   batch_size: 128
   lr: 0.003
   warmup_steps: 200

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.libero.rays import height_under, robot_bodies
+
 logger = logging.getLogger(__name__)
 
 OSC_STEP = 0.05                  # OSC_POSE output_max: metres of goal offset per unit action
@@ -101,6 +103,7 @@ class LiberoExpert:
         self.tried: set[tuple[float, float]] = set()
         self.rechosen = False
         self.f0 = self._finger_axis_home()      # at the home orientation, before any yaw
+        self.robot = robot_bodies(w.model)
         self.yaw, self.axis = self._choose_grasp()
         self.bowl_z0 = float(w.object_position(self.bowl)[2])
 
@@ -141,25 +144,22 @@ class LiberoExpert:
         return v / max(float(np.linalg.norm(v)), 1e-9)
 
     def _obstruction(self, point: np.ndarray, axis: np.ndarray) -> float:
-        """Height [m] above the grasp point of the highest thing (other than the bowl) under
-        the outer finger when the hand grasps at ``point`` (3,) closing along ``axis`` (2,):
-        vertical rays onto a few points of the finger's footprint."""
+        """Height [m] above the grasp point of the highest thing (other than the bowl and the
+        robot) under the outer finger when the hand grasps at ``point`` (3,) closing along
+        ``axis`` (2,): vertical rays onto a few points of the finger's footprint."""
         import mujoco
 
         w = self.world
-        m, d = w.model, w.data
-        bowl_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, w.objects[self.bowl])
+        bowl_body = mujoco.mj_name2id(w.model, mujoco.mjtObj.mjOBJ_BODY, w.objects[self.bowl])
+        skip = {bowl_body} | self.robot
         perp = np.array([-axis[1], axis[0]])
-        groups = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)     # robosuite collision geoms
-        geom = np.zeros(1, dtype=np.int32)
         worst = -1.0
         for along in (0.03, 0.045, 0.06):
             for across in (-0.012, 0.0, 0.012):
                 xy = point[:2] + along * axis + across * perp
-                start = np.array([xy[0], xy[1], point[2] + 0.3])
-                dist = mujoco.mj_ray(m, d, start, np.array([0.0, 0.0, -1.0]), groups, 1, bowl_body, geom)
-                if dist >= 0:
-                    worst = max(worst, float(start[2] - dist - point[2]))
+                z = height_under(w.model, w.data, xy, point[2] + 0.3, skip)
+                if z is not None:
+                    worst = max(worst, z - float(point[2]))
         return worst
 
     def _choose_grasp(self) -> tuple[float, np.ndarray]:
@@ -285,7 +285,7 @@ class LiberoExpert:
         elif self.phase == "descend":
             if np.linalg.norm(ee - self.grasp_target) < cfg.tol or timeout:
                 self.grasp_ee = ee.copy()
-                self.grasp_bowl_z = float(w.object_position(self.bowl)[2])
+                self.grasp_top_z = float(w.object_extent(self.bowl)[1][2])
                 self._set_phase("close")
         elif self.phase == "close":
             if self.phase_step >= cfg.close_steps:
@@ -308,7 +308,10 @@ class LiberoExpert:
                     self._set_phase("carry")
         elif self.phase == "carry":
             bowl, plate = w.object_position(self.bowl), w.object_position(self.plate)
-            if ee[2] - bowl[2] > self.grasp_ee[2] - self.grasp_bowl_z + 0.03:
+            # the gripped rim (the bowl's top) stays with the hand; its origin sinks while a bowl
+            # hanging from its rim tilts (traced: out of a drawer, libero_spatial/4 init 28)
+            top = float(w.object_extent(self.bowl)[1][2])
+            if ee[2] - top > self.grasp_ee[2] - self.grasp_top_z + 0.03:
                 self._missed("the bowl slipped out while carried")
             elif np.linalg.norm(bowl[:2] - plate[:2]) < cfg.place_tol or timeout:
                 self._set_phase("lower")

@@ -45,6 +45,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.libero.rays import height_under, robot_bodies
+
 logger = logging.getLogger(__name__)
 
 OSC_STEP = 0.05                  # OSC_POSE output_max: metres of goal offset per unit action
@@ -339,44 +341,11 @@ class GoalExpert:
     def _qpos(self, joint: str) -> float:
         return float(self.world.data.qpos[self._joint(joint)[1]])
 
-    def _robot_bodies(self) -> set[int]:
-        import mujoco
-
-        m = self.world.model
-        out = set()
-        for b in range(m.nbody):
-            name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or ""
-            if name.startswith(("robot0", "gripper0", "mount0")):
-                out.add(b)
-        return out
-
     def _height_under(self, xy, top: float, exclude: set[int]) -> float:
-        """Height [m] of the highest collision geom under ``xy`` below ``top`` (vertical ray,
-        bodies in ``exclude`` and the robot skipped); the table's height if nothing."""
-        import mujoco
-
-        m, d = self.world.model, self.world.data
-        groups = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
-        geom = np.zeros(1, dtype=np.int32)
-        start = np.array([xy[0], xy[1], top])
-        skip = exclude | self._robot
-        for _ in range(8):
-            dist = mujoco.mj_ray(m, d, start, np.array([0.0, 0.0, -1.0]), groups, 1, -1, geom)
-            if dist < 0:
-                return 0.9
-            z = float(start[2] - dist)
-            if int(m.geom_bodyid[geom[0]]) not in skip and not self._in_tree(int(m.geom_bodyid[geom[0]]), skip):
-                return z
-            start = np.array([xy[0], xy[1], z - 1e-4])
-        return 0.9
-
-    def _in_tree(self, body: int, roots: set[int]) -> bool:
-        m = self.world.model
-        while body > 0:
-            if body in roots:
-                return True
-            body = int(m.body_parentid[body])
-        return False
+        """Height [m] of the highest collision geom under ``xy`` below ``top`` (bodies in
+        ``exclude`` and the robot skipped: ``sim.libero.rays``); the table's height if nothing."""
+        z = height_under(self.world.model, self.world.data, xy, top, exclude | self._robot)
+        return 0.9 if z is None else z
 
     def _max_height(self, center, half_along, half_across, axis, top, exclude, n=(5, 3)) -> float:
         """Highest surface under a rectangle around ``center`` (xy), ``axis`` (2,) its long
@@ -393,7 +362,7 @@ class GoalExpert:
     def _build_plan(self) -> list[Phase]:
         from scipy.spatial.transform import Rotation
 
-        self._robot = self._robot_bodies()
+        self._robot = robot_bodies(self.world.model)
         g = self.goal
         f0 = self._finger_axis()
         self.f0 = f0
