@@ -186,7 +186,7 @@ class LiberoExpert:
                 clearance = min((float(np.linalg.norm(p[:2] - o)) for o in others), default=1.0)
                 reach = float(np.linalg.norm(p[:2] - self.base_xy))
                 # a tilted bowl: its highest rim point (the wall there is the one to pinch)
-                key = (round(blocked, 2), -round(float(p[2]), 2),
+                key = (round(blocked, 2), -round(self._wall_top(c, axis, hi[2]), 2),
                        -round(min(clearance, cfg.clearance_enough), 2), reach)
                 if (yaw, s) in self.tried:
                     key = (1.0,) + key                 # a missed grasp: try the others first
@@ -195,6 +195,15 @@ class LiberoExpert:
         self.tried.add((best[1], best[3]))
         self.choice = (best[1], best[3])
         return float(best[1]), best[2]
+
+    def _wall_top(self, centre: np.ndarray, axis: np.ndarray, top: float) -> float:
+        """Height [m] of the bowl's wall on the side ``axis`` (2,) points to from ``centre``:
+        the highest surface under a few points across the rim there (vertical rays from above
+        the bowl's ``top``, the robot skipped). The bounding box's top is one height for every
+        side; on a bowl tilted off a ramekin the low side is 1-3 cm lower."""
+        heights = [height_under(self.world.model, self.world.data, centre[:2] + r * axis, top + 0.05, self.robot)
+                   for r in (0.040, 0.045, 0.050, 0.055)]
+        return max((h for h in heights if h is not None), default=float(top))
 
     def _grasp_point(self) -> np.ndarray:
         """Where the EE pinches the rim: on the rim circle along ``axis`` around the centre of

@@ -30,3 +30,26 @@ def test_keypoint_pixels_land_on_the_markers_of_the_png(tmp_path, capsys):
     assert f"{u:4d} {v:4d}" in text.splitlines()[1]
     # below the image: the white legend strip
     assert np.all(png[481:, :5] == 255)
+
+
+def test_a_libero_scene_is_perceived_and_its_compiled_model_reloads(tmp_path, capsys):
+    """Any world of the registry, not only the tabletop: LIBERO's model comes out of robosuite,
+    so the scene is written as the compiled model (scene.mjb) and reloads with the same state."""
+    import mujoco
+
+    from sim.libero import require_libero
+
+    require_libero()
+    out = tmp_path / "l"
+    assert main(["perceive", "--task", "libero_spatial/0", "--seed", "10", "--out", str(out)]) == 0
+    doc = json.loads((out / "keypoints.json").read_text())
+    assert {"black bowl 1", "black bowl 2", "plate"} <= set(doc["centres"])
+    model = mujoco.MjModel.from_binary_path(str(out / "scene.mjb"))
+    state = json.loads((out / "state.json").read_text())
+    assert state["task"] == "libero_spatial/0" and len(state["qpos"]) == model.nq
+    data = mujoco.MjData(model)
+    data.qpos[:] = state["qpos"]
+    mujoco.mj_forward(model, data)
+    bowl = np.asarray(doc["centres"]["black bowl 1"])
+    body = int(np.argmin(np.linalg.norm(data.xpos - bowl, axis=1)))
+    assert np.linalg.norm(data.xpos[body][:2] - bowl[:2]) < 0.02  # a body where perception saw the bowl

@@ -26,8 +26,10 @@ near ones. Writes to --out:
                   camera render to ~640 px wide: render pixel = (pixel + 0.5) / scale - 0.5)
   annotated.png   the first camera's RGB with numbered keypoint markers and a legend below
                   (index range -> object name)
-  scene.xml       the compiled model (mujoco.mj_saveLastXML), objects at their reset poses
-  state.json      {"qpos", "qvel", ...}: load scene.xml, set qpos, mj_forward -> the same scene
+  scene.xml       the tabletop's model (mujoco.mj_saveLastXML), objects at their reset poses;
+  scene.mjb       instead, for worlds built by a benchmark (LIBERO): the compiled model
+                  (mujoco.MjModel.from_binary_path)
+  state.json      {"qpos", "qvel", ...}: load the scene, set qpos, mj_forward -> the same scene
   config.yaml     the resolved PerceptionConfig
 
 Options of the pipeline: --config FILE (a path or a bundled preset: perception_classical.yaml,
@@ -38,13 +40,15 @@ view, empty depth).
 examples:
   vls perceive --task touch_cube --perturbation position --seed 3 --out out/perceive
   vls perceive --task place_cube --seed 0 --segmenter classical --width 640 --height 480
+  vls perceive --task libero_spatial/3 --perturbation swap --seed 10
 """
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--task", required=True, help="task name, e.g. touch_cube or place_cube")
+    parser.add_argument("--task", required=True, help="task name, e.g. touch_cube, place_cube, libero_spatial/3 or libero_goal/0")
     parser.add_argument("--perturbation", default="none",
-                        help="OOD perturbation: none, position, distractor, swap, color (default none)")
+                        help="OOD perturbation: the tabletop's none, position, distractor, swap, color; "
+                             "LIBERO-PRO's swap, object, lan, task, env (default none)")
     parser.add_argument("--segmenter", choices=["oracle", "classical", "sam"], default=None,
                         help="segmenter (default: the config's, oracle)")
     parser.add_argument("--objects", nargs="+", default=None, metavar="NAME",
@@ -82,16 +86,23 @@ def _config_file(text: str | None) -> Path | None:
         raise FileNotFoundError(f"config file {text} does not exist (nor as a bundled configs/{text})") from None
 
 
-def write_scene(env, out: Path) -> None:
-    """scene.xml via mujoco.mj_saveLastXML (objects at reset poses) and state.json (qpos ...)."""
+def write_scene(world, out: Path, task: str, perturbation: str) -> None:
+    """The scene as loaded, with its state: ``scene.xml`` (mujoco.mj_saveLastXML, objects at their
+    reset poses) for a world that writes its own MJCF (the tabletop), else ``scene.mjb`` (the
+    compiled model, ``mujoco.MjModel.from_binary_path``: LIBERO's comes out of robosuite), and
+    ``state.json`` (qpos, qvel, ...)."""
     import mujoco
 
-    model = mujoco.MjModel.from_xml_string(env.scene_xml())  # makes it the "last loaded XML"
-    if model.nq != env.model.nq:
-        raise RuntimeError(f"scene.xml has nq={model.nq}, the env nq={env.model.nq}")
-    mujoco.mj_saveLastXML(str(out / "scene.xml"), model)
-    state = dict(env.get_state())
-    state.update(task=env.config.task, perturbation=env.config.perturbation)
+    if hasattr(world, "scene_xml"):
+        model = mujoco.MjModel.from_xml_string(world.scene_xml())  # makes it the "last loaded XML"
+        if model.nq != world.model.nq:
+            raise RuntimeError(f"scene.xml has nq={model.nq}, the world has nq={world.model.nq}")
+        mujoco.mj_saveLastXML(str(out / "scene.xml"), model)
+        state = dict(world.get_state())
+    else:
+        mujoco.mj_saveModel(world.model, str(out / "scene.mjb"), None)
+        state = {k: v.tolist() for k, v in world.physics_state().items() if k in ("qpos", "qvel", "ctrl")}
+    state.update(task=task, perturbation=perturbation)
     (out / "state.json").write_text(json.dumps(state, indent=1))
 
 
@@ -107,7 +118,7 @@ def format_table(kp, pixels=None) -> str:
 def run(args: argparse.Namespace) -> int:
     from perception.annotate import annotate, annotation_scale, image_pixels, save_png
     from perception.pipeline import perceive_env
-    from sim import make_env
+    from sim import make_world
     from vls.config import save_config
 
     cfg = resolve_config(args)
@@ -120,9 +131,9 @@ def run(args: argparse.Namespace) -> int:
         return 0
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    env = make_env(args.task, args.perturbation, args.seed)
+    world = make_world(args.task, args.perturbation, args.seed)
     try:
-        kp, frames = perceive_env(env, cfg, objects=args.objects)
+        kp, frames = perceive_env(world, cfg, objects=args.objects)
         rgb = frames[kp.camera]["rgb"]
         scale = annotation_scale(rgb.shape[1])
         image = annotate(rgb, kp.pixels, scale=scale, labels=list(kp.labels))
@@ -130,10 +141,10 @@ def run(args: argparse.Namespace) -> int:
         doc["pixels"] = image_pixels(kp.pixels, scale).tolist()  # the PNG's, not the render's
         (out / "keypoints.json").write_text(json.dumps(doc, indent=1))
         save_png(image, out / "annotated.png")
-        write_scene(env, out)
+        write_scene(world, out, args.task, args.perturbation)
         save_config(cfg, out / "config.yaml")
     finally:
-        env.close()
+        world.close()
     print(format_table(kp, doc["pixels"]))  # annotated.png's coordinates, as in keypoints.json
     print(f"{len(kp)} keypoints on {len(kp.objects)} objects ({cfg.segmentation.name} segmenter, "
           f"{kp.timings['total'] * 1000:.0f} ms) -> {out}")
