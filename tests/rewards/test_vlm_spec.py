@@ -221,3 +221,43 @@ def test_a_term_shifted_from_an_estimated_centre_keeps_its_shift(term, shift):
     at = prog.reward(1, kp, target.expand(1, 16, 3))
     at_centre = prog.reward(1, kp, torch.tensor(CENTRES["red cube"], dtype=torch.float64).expand(1, 16, 3))
     assert float(at) == pytest.approx(0.0, abs=1e-6) and float(at_centre) < -1e-3  # 4-decimal text
+
+
+def test_gates_are_sized_by_the_object():
+    """The place gate is half the destination's narrower width; the side grasp's is what the
+    open hand still closes around; neither is ever narrower than the fixed defaults."""
+    import numpy as np
+
+    from rewards.vlm.spec import FUNNEL_M, HAND_SPAN_M, PLACE_FUNNEL_M, place_funnel, side_funnel
+
+    assert place_funnel([0.113, 0.116, 0.01]) == pytest.approx(0.0565)   # LIBERO's plate, as seen
+    assert place_funnel([0.04, 0.05, 0.01]) == PLACE_FUNNEL_M            # a small pad: the default
+    assert place_funnel(None) == PLACE_FUNNEL_M
+    front = np.array([0.0, 1.0, 0.0])                                    # a handle faced along y
+    bar = [0.078, 0.025, 0.008]                                          # 7.8 cm along x, 0.8 cm tall
+    assert side_funnel(bar, front) == pytest.approx((HAND_SPAN_M - 0.008) / 2)
+    assert side_funnel([0.03, 0.02, 0.008], front) == FUNNEL_M           # a knob: half of 3 cm < 2 cm
+    assert side_funnel(None, front) == FUNNEL_M
+    assert side_funnel(bar, np.array([1.0, 0.0, 0.0])) == FUNNEL_M     # the same bar end-on: 2.5 cm across
+
+
+def test_a_place_over_a_wide_plate_lowers_anywhere_inside_its_gate():
+    """A plate 16 cm across: 6 cm off its centre the place reward already prefers the release
+    height to the hover height (the gate is 8 cm); at 9 cm out it still prefers the hover."""
+    kp = KP + [[0.1, 0.3, 0.008], [0.18, 0.3, 0.008], [0.1, 0.38, 0.008], [0.02, 0.3, 0.008], [0.1, 0.22, 0.008]]
+    labels = LABELS + ["wide plate"] * 5
+    req = RewardRequest("x", kp, labels, None, 16, {"wide plate": [0.1, 0.3, 0.004], "red cube": [0.5, -0.15, 0.02]},
+                        extents={"wide plate": [0.16, 0.16, 0.008], "red cube": [0.04, 0.04, 0.04]})
+    spec = {"stages": [{"description": "x", "terms": [{"type": "place", "object": "wide plate", "held": "red cube"}]}]}
+    source = compile_spec(spec, req)
+    assert "/ 0.080" in source
+    prog = compile_program(source, num_keypoints=len(kp), horizon=16)
+    kp_t = torch.tensor(kp, dtype=torch.float64)
+
+    def reward(dx: float, z: float) -> float:
+        path = torch.tensor([0.1 + dx, 0.3, z], dtype=torch.float64).expand(1, 16, 3)
+        return float(prog.reward(1, kp_t, path))
+
+    low, high = 0.04, 0.14   # near the release height (cube held 2 cm up), and the hover
+    assert reward(0.06, low) > reward(0.06, high)
+    assert reward(0.09, high) > reward(0.09, low)
