@@ -41,9 +41,9 @@ from rewards.vlm.schema import RewardRequest
 SCHEMA_FILE = "reward_spec.schema.json"
 
 HOVER_M = 0.10  # hover height above the release point during transport, metres
-PLACE_FUNNEL_M = 0.03  # least horizontal distance to the destination's centre inside which the descent starts (place_funnel)
+PLACE_FUNNEL_M = 0.03  # horizontal distance to the destination's centre inside which the descent starts
 APPROACH_M = 0.03  # fingertips above the object's top while not yet over it, metres
-FUNNEL_M = 0.02  # horizontal distance to the grasp point inside which the descent starts, metres (side grasps: the least, side_funnel)
+FUNNEL_M = 0.02  # horizontal distance to the grasp point inside which the descent starts, metres
 CLEARANCE_M = 0.01  # released object's bottom above the destination's top, metres
 LIFT_M = 0.10  # lift: height above the grasp point
 PUSH_M = 0.10  # push / articulate: default travel
@@ -228,26 +228,6 @@ def funnel_xy_weight(lift: float, funnel: float = FUNNEL_M) -> float:
     return max(1.0, 3.0 * (lift / funnel) ** 2)
 
 
-def place_funnel(dest_extent) -> float:
-    """Horizontal distance to the destination's centre inside which a place stage lowers the
-    object: half the destination's narrower seen width (anywhere over it, the object lands on
-    it), never less than ``PLACE_FUNNEL_M``. ``dest_extent`` (3,) or None (not perceived)."""
-    if dest_extent is None:
-        return PLACE_FUNNEL_M
-    return max(PLACE_FUNNEL_M, min(float(dest_extent[0]), float(dest_extent[1])) / 2)
-
-
-def side_funnel(extent, approach: np.ndarray) -> float:
-    """Off-line distance inside which a grasp from the side moves in to the part: as far as the
-    open hand still closes around it, half its long side across the approach or half what the
-    hand's span leaves beside its thin side, whichever is less (a 7.8 x 0.8 cm handle bar: 3.6
-    cm), never less than ``FUNNEL_M``. ``extent`` (3,) or None; ``approach`` unit (3,)."""
-    if extent is None:
-        return FUNNEL_M
-    across = np.asarray(extent, dtype=float)[np.argsort(np.abs(approach))[:2]]  # the two axes least along it
-    return max(FUNNEL_M, min(float(across.max()) / 2, (HAND_SPAN_M - float(across.min())) / 2))
-
-
 def _held_height(kp: np.ndarray, request: RewardRequest, held: str | None) -> float:
     """Half the carried object's visible height above the table (the lowest keypoint of the
     scene), clipped to [1, 10] cm: where the fingers hold it."""
@@ -390,10 +370,8 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
             # clear of the part's near face: half its extent along the approach, plus the approach gap
             half = 0.0 if extent is None else float(np.abs(a) @ np.asarray(extent)) / 2
             lift = half + APPROACH_M
-            funnel = side_funnel(extent, a)
             return weights + _SIDE_GRASP.format(idx=idx, offset=offset, approach=_vec(a), lift=lift,
-                                                funnel=funnel, xy_weight=funnel_xy_weight(lift, funnel),
-                                                s=s), \
+                                                funnel=FUNNEL_M, xy_weight=funnel_xy_weight(lift), s=s), \
                 f"grasp: in front of the {name} along [{a[0]:.2f}, {a[1]:.2f}, {a[2]:.2f}], then in to it"
         width = None if extent is None else max(extent[0], extent[1])
         if width is not None and width > HAND_SPAN_M:
@@ -423,9 +401,8 @@ def _term_body(term: dict[str, Any], request: RewardRequest, held: str | None, s
         if kind == "carry_over":
             return weights + _CARRY.format(idx=idx, offset=offset, dz_high=dz_high, dest=name, s=s), \
                 f"carry: hold it above the {name}"
-        extent = request.extents.get(term["object"]) if centre_of is not None else None
         return weights + _PLACE.format(idx=idx, offset=offset, dz_low=dz_low, dz_high=dz_high,
-                                       funnel=place_funnel(extent), dest=name, s=s), \
+                                       funnel=PLACE_FUNNEL_M, dest=name, s=s), \
             f"place: xy over the {name}, hover, then lower"
     if kind == "lift":
         centre, offset = _centre_offset(kp, idx, centre_of)
