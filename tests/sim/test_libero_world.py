@@ -174,6 +174,23 @@ def test_physics_state_round_trip(world):
     world.reset(0)
 
 
+def test_rays_look_past_the_robot(world):
+    """A ray down through the hand: with the robot skipped it meets what lies under the hand (the
+    table or an object, well below it), not the hand itself (the expert read its own hovering
+    hand as a drawer wall before ``sim.libero.rays``)."""
+    from sim.libero.rays import height_under, robot_bodies
+
+    world.reset(0)
+    ee = world.ee_position()
+    robot = robot_bodies(world.model)
+    assert robot and all(b > 0 for b in robot)
+    seen_hand = height_under(world.model, world.data, ee[:2], ee[2] + 0.3, set())
+    past_hand = height_under(world.model, world.data, ee[:2], ee[2] + 0.3, robot)
+    assert seen_hand is not None and seen_hand > ee[2] - 0.12   # the fingers hang ~10 cm under the EE site
+    assert past_hand is not None and past_hand < ee[2] - 0.15
+    assert past_hand == pytest.approx(height_under(world.model, world.data, ee[:2], ee[2] - 0.13, set()), abs=1e-6)
+
+
 @pytest.mark.slow
 def test_expert_places_the_goal_bowl(world):
     from sim.libero.expert import LiberoExpert
