@@ -35,6 +35,12 @@
 #   nothing, so a grasp that closed beside the bowl was carried to the plate empty
 #   (libero_spatial_swap/6 init 10). Once the hand has risen 4 cm the agent looks: a bowl that
 #   did not rise with it was left behind, and the grasp is retried.
+# - guidance_clip 0.3 (the tabletop: 1): at 1 the bound held on 62-75% of the guided steps, so each
+#   guided step all but replaced the prior's; on the flow policy that cost most in-distribution
+#   successes (tuning cells, tasks 0-4 init 30-33: base 19/20, vls at 1: 8/20, vls-no-grad 19/20,
+#   at 0.3: 17/20; under swap 3/20 -> 5/20). The diffusion policy's tuning cells: 16/40 -> 17/40.
+#   Held out (flow, init 10-14): 19/50 -> 35/50 in distribution, 12/50 -> 9/50 under swap
+#   (experiments/028-libero, session 6).
 # - run.reperceive_on_stage (not in the paper): a stage that opens a drawer moves its handle, and the
 #   next stages' goals ("put the bowl inside" the drawer) are read from the handle's keypoints;
 #   on every stage change the agent looks again and the keypoints follow the objects' centres
@@ -45,7 +51,7 @@ steering:
   mcmc_steps: null        # null = the paper's 4 (diffusion) / 1 (flow)
   mcmc_window: [0.8, 1.0] # ... on the last 20% of the steps only (the tabletop's latency trade)
   lambda_max: 10000.0     # max guidance scale, for rewards in m^2 (Table 2: 80)
-  guidance_clip: 1.0      # RMS bound of the guidance correction per element (epsilon units)
+  guidance_clip: 0.3      # RMS bound of the guidance correction per element (epsilon units; see above)
   score_on: x0_direct     # reward on the clean estimate, network output held constant
   precondition: none      # EE deltas are task space already
   rbf_coef: 20.0          # RBF repulsion coefficient (Table 2)
