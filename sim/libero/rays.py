@@ -4,7 +4,7 @@ The scripted experts ask "what is under this finger?" before they commit to a gr
 from above that point meets the robot's own hand first whenever the hand already hovers there
 (traced: the libero_spatial expert, re-choosing a bowl's rim point over the bowl, read its own
 fingers as a drawer wall and moved the grasp away; experiments/028-libero, session 6), so the
-robot's bodies are always skipped.
+experts pass the robot's bodies (``robot_bodies``) in the skip set of every ray.
 """
 
 from __future__ import annotations
@@ -34,8 +34,9 @@ def _in_tree(model: mujoco.MjModel, body: int, roots: set[int]) -> bool:
 def height_under(model: mujoco.MjModel, data: mujoco.MjData, xy, top: float,
                  skip: set[int]) -> float | None:
     """Height [m] of the highest collision geom under ``xy`` (2,) below ``top``, or None if the
-    ray meets nothing. Geoms of the bodies in ``skip``, of their sub-trees and of the robot are
-    looked through (``skip`` should include ``robot_bodies(model)``)."""
+    ray meets nothing. Geoms of the bodies in ``skip`` and of their sub-trees are looked through;
+    only what ``skip`` names is, so a caller that must not see the robot includes
+    ``robot_bodies(model)``."""
     geom = np.zeros(1, dtype=np.int32)
     start = np.array([xy[0], xy[1], top], dtype=float)
     for _ in range(8):
